@@ -1,0 +1,1 @@
+"""The harness: plugin discovery, the runner, results, statistics and the command line."""

@@ -1,0 +1,48 @@
+"""Every hook a racebench plugin can implement.
+
+A plugin is a module (or object) with functions named like the hooks below, each decorated
+with ``racebench.hookimpl``. Built-in plugins are such modules too, listed in
+:data:`racebench.harness.plugins.BUILTIN_PLUGINS`; third-party packages register theirs in the
+``racebench`` entry-point group of their ``pyproject.toml``::
+
+    [project.entry-points.racebench]
+    shortest = "racebench_shortest.plugin"
+
+Every hook returns a list; the harness concatenates the lists of all plugins and refuses two
+objects of one kind with the same name, naming both plugins.
+"""
+
+from __future__ import annotations
+
+import pluggy
+
+hookspec = pluggy.HookspecMarker("racebench")
+
+
+@hookspec
+def racebench_initializers() -> list:
+    """Return :class:`racebench.types.Initializer` objects (seed lines: ``cl``, ``gt``, ...)."""
+
+
+@hookspec
+def racebench_solvers() -> list:
+    """Return :class:`racebench.types.Solver` objects (``qss``, ``mincurv``, ``mintime``, ...)."""
+
+
+@hookspec
+def racebench_track_providers() -> list:
+    """Return :class:`racebench.types.TrackProvider` objects, one per namespace.
+
+    A provider that also has ``accepts(spec) -> bool`` is asked about track specs that name no
+    namespace, such as file paths.
+    """
+
+
+@hookspec
+def racebench_vehicles() -> list:
+    """Return vehicles as :class:`racebench.vehicle.Vehicle` objects or paths to TOML files."""
+
+
+@hookspec
+def racebench_telemetry_sources() -> list:
+    """Return telemetry sources for the expert-raceline dataset (see racebench.dataset)."""

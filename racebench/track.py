@@ -1,0 +1,338 @@
+"""The track model: a closed reference line c(s) on a constant arc-length grid.
+
+A :class:`Track` is built from raw closed centre-line points and border widths. The raw points
+are fitted with a periodic smoothing spline, resampled at a constant arc-length step, and the
+resampled points define a periodic cubic spline in s. That spline *is* the reference line: the
+grid points, heading θ(s), curvature κ(s) = dθ/ds and the Frenet conversions are all exact
+evaluations of it, so Cartesian → Frenet → Cartesian round trips are exact to solver precision.
+
+Sign conventions: the normal n(s) = (−sin θ, cos θ) points left; a lateral offset d > 0 is to the
+left; ``w_left_m`` and ``w_right_m`` are positive distances to the left and right borders.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline, splev, splprep
+from scipy.spatial import cKDTree
+
+from racebench.errors import InputError
+
+DEFAULT_STEP_M = 2.0
+MIN_RAW_POINTS = 8
+
+
+@dataclass(frozen=True, eq=False)
+class Track:
+    """A closed track on a constant arc-length grid (all arrays have length N, no repeat)."""
+
+    name: str
+    s_m: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    heading_rad: np.ndarray
+    kappa_radpm: np.ndarray
+    w_left_m: np.ndarray
+    w_right_m: np.ndarray
+    length_m: float
+    step_m: float
+    vehicle: str = "f1"
+    source: str = ""
+    lines: dict[str, np.ndarray] = field(default_factory=dict)
+    """Named lateral offsets d(s) on this grid that come with the track (``gt``, ``tum-raceline``)."""
+    meta: dict = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_points(
+        cls,
+        x_m,
+        y_m,
+        w_right_m,
+        w_left_m,
+        *,
+        name: str,
+        step_m: float = DEFAULT_STEP_M,
+        smoothing: float | None = None,
+        vehicle: str = "f1",
+        source: str = "",
+    ) -> "Track":
+        """Fit, smooth and resample raw closed centre-line points (last point not repeated).
+
+        ``smoothing`` is the mean squared deviation (m²) allowed between the raw points and the
+        smoothed line; the default (0.01 m², i.e. ~10 cm) removes digitization noise from map
+        data without moving the line visibly.
+        """
+        where = source or name
+        x, y, wr, wl = (np.asarray(a, dtype=float).ravel() for a in (x_m, y_m, w_right_m, w_left_m))
+        _validate_raw(x, y, wr, wl, where)
+        if not np.isfinite(step_m) or step_m <= 0:
+            raise InputError(f"{where}: step_m must be > 0 (got {step_m})")
+        # Drop consecutive duplicates: a spline cannot pass through one point twice.
+        seg = np.hypot(np.diff(x, append=x[0]), np.diff(y, append=y[0]))
+        keep = seg > 1e-6
+        x, y, wr, wl = x[keep], y[keep], wr[keep], wl[keep]
+        seg = seg[keep]
+        if len(x) < MIN_RAW_POINTS:
+            raise InputError(f"{where}: needs at least {MIN_RAW_POINTS} distinct points (got {len(x)})")
+        closing = seg[-1]
+        if closing > 5.0 * np.median(seg[:-1]) and closing > 1e-3:
+            raise InputError(
+                f"{where}: reference line is not closed: the gap from the last point back to the "
+                f"first is {closing:.1f} m, {closing / np.median(seg[:-1]):.0f}× the median spacing"
+            )
+        _check_self_intersection(x, y, where)
+
+        # Periodic smoothing spline through the raw points (chord-length parameter).
+        u_raw = np.concatenate([[0.0], np.cumsum(seg)])
+        xs, ys = np.append(x, x[0]), np.append(y, y[0])
+        s_smooth = len(xs) * (0.01 if smoothing is None else smoothing)
+        tck, _ = splprep([xs, ys], u=u_raw, s=s_smooth, per=1, k=3, quiet=2)
+        # Arc length of the smoothed curve from a dense sampling.
+        u_dense = np.linspace(0.0, u_raw[-1], max(20 * len(xs), 4000) + 1)
+        dx, dy = splev(u_dense, tck, der=1)
+        speed = np.hypot(dx, dy)
+        arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(u_dense))])
+        length = float(arc[-1])
+        n = max(int(round(length / step_m)), MIN_RAW_POINTS)
+        s_grid = np.arange(n) * (length / n)
+        u_grid = np.interp(s_grid, arc, u_dense)
+        gx, gy = splev(u_grid, tck)
+        w_r = np.interp(u_grid, u_raw, np.append(wr, wr[0]))
+        w_l = np.interp(u_grid, u_raw, np.append(wl, wl[0]))
+        return cls.from_grid(
+            np.asarray(gx), np.asarray(gy), w_r, w_l, length_m=length, name=name,
+            vehicle=vehicle, source=source,
+        )
+
+    @classmethod
+    def from_grid(cls, x_m, y_m, w_right_m, w_left_m, *, length_m: float, name: str,
+                  vehicle: str = "f1", source: str = "", lines=None, meta=None) -> "Track":
+        """A track whose points already lie on a constant arc-length grid of ``length_m``."""
+        x, y = np.asarray(x_m, float), np.asarray(y_m, float)
+        n = len(x)
+        s = np.arange(n) * (length_m / n)
+        spl = _periodic_spline(s, x, y, length_m)
+        heading, kappa = _heading_curvature(spl, s)
+        return cls(
+            name=name, s_m=s, x_m=x, y_m=y, heading_rad=heading, kappa_radpm=kappa,
+            w_left_m=np.asarray(w_left_m, float), w_right_m=np.asarray(w_right_m, float),
+            length_m=float(length_m), step_m=float(length_m / n), vehicle=vehicle, source=source,
+            lines=dict(lines or {}), meta=dict(meta or {}),
+        )
+
+    def resampled(self, step_m: float) -> "Track":
+        """The same reference line on another arc-length grid (lines are interpolated)."""
+        n = max(int(round(self.length_m / step_m)), MIN_RAW_POINTS)
+        s = np.arange(n) * (self.length_m / n)
+        x, y = self.position(s)
+        lines = {k: self.interp(v, s) for k, v in self.lines.items()}
+        return Track.from_grid(
+            x, y, self.interp(self.w_right_m, s), self.interp(self.w_left_m, s),
+            length_m=self.length_m, name=self.name, vehicle=self.vehicle, source=self.source,
+            lines=lines, meta=self.meta,
+        )
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def n_points(self) -> int:
+        return len(self.s_m)
+
+    @property
+    def normal(self) -> np.ndarray:
+        """Unit left normals, shape (N, 2)."""
+        return np.column_stack([-np.sin(self.heading_rad), np.cos(self.heading_rad)])
+
+    @property
+    def _spline(self) -> CubicSpline:
+        spl = self.__dict__.get("_spl")
+        if spl is None:
+            spl = _periodic_spline(self.s_m, self.x_m, self.y_m, self.length_m)
+            object.__setattr__(self, "_spl", spl)
+        return spl
+
+    def wrap(self, s_m) -> np.ndarray:
+        """Arc length wrapped into [0, length)."""
+        return np.mod(np.asarray(s_m, float), self.length_m)
+
+    def interp(self, values, s_m) -> np.ndarray:
+        """Periodic linear interpolation of grid values at arbitrary s."""
+        s_ext = np.append(self.s_m, self.length_m)
+        v_ext = np.append(values, values[0])
+        return np.interp(self.wrap(s_m), s_ext, v_ext)
+
+    def position(self, s_m) -> tuple[np.ndarray, np.ndarray]:
+        """Reference-line points c(s)."""
+        p = self._spline(self.wrap(s_m))
+        return p[..., 0], p[..., 1]
+
+    def tangent(self, s_m) -> np.ndarray:
+        """Unit tangents at s, shape (..., 2)."""
+        t = self._spline(self.wrap(s_m), 1)
+        return t / np.linalg.norm(t, axis=-1, keepdims=True)
+
+    def to_cartesian(self, s_m, d_m) -> tuple[np.ndarray, np.ndarray]:
+        """Frenet (s, d) → Cartesian (x, y): c(s) + d·n(s)."""
+        s = self.wrap(s_m)
+        p = self._spline(s)
+        t = self.tangent(s)
+        d = np.asarray(d_m, float)
+        return p[..., 0] - d * t[..., 1], p[..., 1] + d * t[..., 0]
+
+    def to_frenet(self, x_m, y_m, s_guess_m=None) -> tuple[np.ndarray, np.ndarray]:
+        """Cartesian (x, y) → Frenet (s, d) by orthogonal projection onto c(s).
+
+        The start comes from the nearest point of a dense sampling (KD-tree), or from
+        ``s_guess_m``; Newton iterations on (p − c(s))·c'(s) = 0 then make it exact.
+        """
+        px, py = np.asarray(x_m, float), np.asarray(y_m, float)
+        shape = np.broadcast(px, py).shape
+        px, py = np.broadcast_to(px, shape).ravel(), np.broadcast_to(py, shape).ravel()
+        if s_guess_m is None:
+            s = self._nearest_s(px, py)
+        else:
+            s = np.broadcast_to(np.asarray(s_guess_m, float), shape).ravel().copy()
+        spl = self._spline
+        for _ in range(8):
+            c, c1, c2 = spl(s), spl(s, 1), spl(s, 2)
+            r = np.column_stack([px, py]) - c
+            f = np.einsum("ij,ij->i", r, c1)
+            df = -np.einsum("ij,ij->i", c1, c1) + np.einsum("ij,ij->i", r, c2)
+            step = np.where(np.abs(df) > 1e-12, f / df, 0.0)
+            step = np.clip(step, -self.step_m, self.step_m)
+            s = self.wrap(s - step)
+            if np.max(np.abs(step)) < 1e-10:
+                break
+        t = self.tangent(s)
+        c = spl(s)
+        d = (py - c[:, 1]) * t[:, 0] - (px - c[:, 0]) * t[:, 1]
+        return s.reshape(shape), d.reshape(shape)
+
+    def _nearest_s(self, px, py) -> np.ndarray:
+        tree = self.__dict__.get("_tree")
+        if tree is None:
+            s_dense = np.linspace(0.0, self.length_m, 4 * self.n_points, endpoint=False)
+            p = self._spline(s_dense)
+            tree = (cKDTree(p), s_dense)
+            object.__setattr__(self, "_tree", tree)
+        _, idx = tree[0].query(np.column_stack([px, py]))
+        return tree[1][idx]
+
+    def borders(self) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right border points, each shape (N, 2)."""
+        nrm = self.normal
+        c = np.column_stack([self.x_m, self.y_m])
+        return c + self.w_left_m[:, None] * nrm, c - self.w_right_m[:, None] * nrm
+
+    def check_fits(self, width_m: float, margin_m: float = 0.0) -> None:
+        """Raise :class:`InputError` naming the first s where the track is too narrow."""
+        room = self.w_left_m + self.w_right_m - width_m - 2 * margin_m
+        bad = np.flatnonzero(room < 0)
+        if len(bad):
+            i = bad[0]
+            raise InputError(
+                f"track {self.name}: too narrow for a vehicle {width_m:.2f} m wide (+{margin_m:.2f} m "
+                f"margin each side) at s = {self.s_m[i]:.1f} m (width {self.w_left_m[i] + self.w_right_m[i]:.2f} m)"
+            )
+
+    def __repr__(self) -> str:
+        return f"Track({self.name!r}, {self.length_m:.1f} m, {self.n_points} points @ {self.step_m:.2f} m)"
+
+
+# ---------------------------------------------------------------------- helpers
+def _periodic_spline(s, x, y, length) -> CubicSpline:
+    s_ext = np.append(s, length)
+    pts = np.column_stack([np.append(x, x[0]), np.append(y, y[0])])
+    return CubicSpline(s_ext, pts, bc_type="periodic")
+
+
+def _heading_curvature(spl: CubicSpline, s) -> tuple[np.ndarray, np.ndarray]:
+    d1, d2 = spl(s, 1), spl(s, 2)
+    heading = np.unwrap(np.arctan2(d1[:, 1], d1[:, 0]))
+    kappa = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(d1[:, 0], d1[:, 1]) ** 3
+    return heading, kappa
+
+
+def _validate_raw(x, y, wr, wl, where: str) -> None:
+    if not (len(x) == len(y) == len(wr) == len(wl)):
+        raise InputError(f"{where}: x, y and widths have different lengths")
+    if len(x) < MIN_RAW_POINTS:
+        raise InputError(f"{where}: needs at least {MIN_RAW_POINTS} points (got {len(x)})")
+    for label, arr in (("x_m", x), ("y_m", y), ("w_tr_right_m", wr), ("w_tr_left_m", wl)):
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if len(bad):
+            raise InputError(f"{where}: row {bad[0] + 1}: {label} is not a finite number ({arr[bad[0]]})")
+    for label, arr in (("w_tr_right_m", wr), ("w_tr_left_m", wl)):
+        bad = np.flatnonzero(arr <= 0)
+        if len(bad):
+            raise InputError(f"{where}: row {bad[0] + 1}: {label} must be > 0 (got {arr[bad[0]]})")
+
+
+def _check_self_intersection(x, y, where: str) -> None:
+    """Reject a closed polyline whose non-adjacent segments cross (vectorized, chunked)."""
+    p = np.column_stack([x, y])
+    q = np.roll(p, -1, axis=0)
+    n = len(p)
+    idx = np.arange(n)
+    for start in range(0, n, 512):
+        i = idx[start:start + 512, None]
+        j = idx[None, :]
+        a, b = p[i[:, 0]][:, None, :], q[i[:, 0]][:, None, :]
+        c, d = p[None, :, :], q[None, :, :]
+        o1 = _orient(a, b, c)
+        o2 = _orient(a, b, d)
+        o3 = _orient(c, d, a)
+        o4 = _orient(c, d, b)
+        cross = (o1 * o2 < 0) & (o3 * o4 < 0)
+        adjacent = (np.abs(i - j) <= 1) | (np.abs(i - j) >= n - 1)
+        hit = np.argwhere(cross & ~adjacent & (j > i))
+        if len(hit):
+            a_i, b_j = start + hit[0, 0], hit[0, 1]
+            raise InputError(
+                f"{where}: reference line intersects itself: the segment after row {a_i + 1} "
+                f"crosses the segment after row {b_j + 1}"
+            )
+
+
+def _orient(a, b, c) -> np.ndarray:
+    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
+
+
+def read_track_csv(path: Path | str, *, name: str | None = None, step_m: float = DEFAULT_STEP_M,
+                   vehicle: str = "f1") -> Track:
+    """Read the TUM racetrack-database format ``# x_m,y_m,w_tr_right_m,w_tr_left_m``."""
+    path = Path(path)
+    rows = read_numeric_csv(path, n_cols=4)
+    return Track.from_points(
+        rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], name=name or path.stem, step_m=step_m,
+        vehicle=vehicle, source=str(path),
+    )
+
+
+def read_numeric_csv(path: Path | str, n_cols: int) -> np.ndarray:
+    """Rows of a comma-separated numeric file (``#`` lines are comments), with row-exact errors."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    rows = []
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot be read ({exc})") from None
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        parts = [p.strip() for p in line.split(",")]
+        if len(parts) != n_cols:
+            raise InputError(f"{path}: line {lineno}: expected {n_cols} comma-separated values, got {len(parts)}")
+        try:
+            rows.append([float(p) for p in parts])
+        except ValueError:
+            raise InputError(f"{path}: line {lineno}: not a number: {line!r}") from None
+    if not rows:
+        raise InputError(f"{path}: no data rows")
+    return np.asarray(rows)
