@@ -42,8 +42,12 @@ from racebench.errors import InputError, RacebenchError
 from racebench.track import Track
 
 BACKENDS = ("clarabel", "cvxpy")
-DEFAULT_MAX_ITERATIONS = 10
-DEFAULT_TOL_RADPM = 1e-4
+DEFAULT_MAX_ITERATIONS = 20
+DEFAULT_TOL_RADPM = 1e-3
+DEFAULT_QP_MAX_ITER = 200  # Clarabel's own default
+DEFAULT_MIN_SPACING_RATIO = 0.5
+"""1 − α·κ_ref ≥ this: without it the IQP diverges on TUM tracks whose reference line bends
+tighter than the half-width (Norisring, Sakhir, Shanghai: see docs/mincurv.md)."""
 _OK_STATUSES = {"Solved", "AlmostSolved"}
 _CVXPY_STATUS = {"optimal": "Solved", "optimal_inaccurate": "AlmostSolved"}
 
@@ -156,6 +160,32 @@ def offset_bounds(track: Track, width_m: float, margin_m: float = 0.0) -> tuple[
     return -track.w_right_m + half, track.w_left_m - half
 
 
+def frame_bounds(track: Track, lb, ub, min_spacing_ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """lb, ub tightened so that 1 − α·κ_ref ≥ ρ: the line never reaches the reference line's
+    centre of curvature, where neighbouring normals cross and d(s) cannot describe a line.
+
+    The line's point spacing is (1 − α·κ_ref) times the reference's, so ρ is the smallest
+    spacing ratio allowed. Raises :class:`InputError` naming the track and the first s where
+    the tightened bounds leave no room.
+    """
+    rho = float(min_spacing_ratio)
+    if not (0.0 <= rho < 1.0):
+        raise InputError(f"track {track.name}: min_spacing_ratio must be in [0, 1) (got {rho})")
+    k = track.kappa_radpm
+    with np.errstate(divide="ignore"):
+        reach = (1.0 - rho) / np.abs(k)  # distance to the centre of curvature, scaled
+    ub = np.where(k > 0, np.minimum(ub, reach), ub)
+    lb = np.where(k < 0, np.maximum(lb, -reach), lb)
+    bad = np.flatnonzero(lb > ub)
+    if len(bad):
+        i = bad[0]
+        raise InputError(
+            f"track {track.name}: at s = {track.s_m[i]:.1f} m the reference line's curvature "
+            f"radius ({1 / abs(k[i]):.2f} m) leaves no room between the limits for a line "
+            f"(min_spacing_ratio {rho})")
+    return lb, ub
+
+
 def _points(track: Track, d_m: np.ndarray) -> np.ndarray:
     nrm = track.normal
     return np.column_stack([track.x_m, track.y_m]) + d_m[:, None] * nrm
@@ -228,8 +258,8 @@ class _ClarabelQP:
     A's rows: x-equalities, y-equalities (zero cone), α ≤ ub, −α ≤ −lb (nonnegative cone).
     """
 
-    def __init__(self, n: int):
-        self.n = n
+    def __init__(self, n: int, qp_max_iter: int):
+        self.n, self.qp_max_iter = n, qp_max_iter
         idx = np.arange(n)
         lo, up = (idx - 1) % n, (idx + 1) % n
         a_, mx, my = 0, n, 2 * n  # column offsets of α, M^x, M^y
@@ -255,7 +285,7 @@ class _ClarabelQP:
         if self.solver is None:
             p, a = self._p.pattern.copy(), self._a.pattern.copy()
             p.data, a.data = p_data, a_data
-            self.solver = clarabel.DefaultSolver(p, self.q, a, b, self.cones, _settings())
+            self.solver = clarabel.DefaultSolver(p, self.q, a, b, self.cones, _settings(self.qp_max_iter))
         else:
             self.solver.update(P=p_data, A=a_data, b=b)
         sol = self.solver.solve()
@@ -274,8 +304,9 @@ CLARABEL_SETTINGS = {
 }
 
 
-def _settings() -> clarabel.DefaultSettings:
+def _settings(max_iter: int) -> clarabel.DefaultSettings:
     settings = clarabel.DefaultSettings()
+    settings.max_iter = max_iter
     for key, value in CLARABEL_SETTINGS.items():
         setattr(settings, key, value)
     return settings
@@ -284,10 +315,10 @@ def _settings() -> clarabel.DefaultSettings:
 class _CvxpyQP:
     """The same QP in cvxpy with Parameters (DPP): compiled once per N, then re-solved."""
 
-    def __init__(self, n: int):
+    def __init__(self, n: int, qp_max_iter: int):
         import cvxpy as cp
 
-        self.n = n
+        self.n, self.qp_max_iter = n, qp_max_iter
         idx = np.arange(n)
         ones = np.ones(n)
         s_lo = sp.csr_matrix((ones, (idx, (idx - 1) % n)), shape=(n, n))  # (S_lo v)_i = v_{i-1}
@@ -322,7 +353,8 @@ class _CvxpyQP:
         for k, v in vals.items():
             self.par[k].value = v
         try:
-            self.problem.solve(solver=cp.CLARABEL, **{k: v for k, v in CLARABEL_SETTINGS.items() if k != "verbose"})
+            self.problem.solve(solver=cp.CLARABEL, max_iter=self.qp_max_iter,
+                               **{k: v for k, v in CLARABEL_SETTINGS.items() if k != "verbose"})
         except cp.SolverError as exc:
             return None, None, None, f"SolverError: {exc}", 0
         stats = self.problem.solver_stats
@@ -333,16 +365,16 @@ class _CvxpyQP:
         return self.alpha.value, self.mx.value, self.my.value, status, int(stats.num_iters or 0)
 
 
-_CACHE: OrderedDict[tuple[str, int], object] = OrderedDict()
+_CACHE: OrderedDict[tuple[str, int, int], object] = OrderedDict()
 _CACHE_SIZE = 8
 
 
-def _qp_for(backend: str, n: int):
+def _qp_for(backend: str, n: int, qp_max_iter: int):
     """The cached QP object for (backend, N): built once, reused across iterations and tracks."""
-    key = (backend, n)
+    key = (backend, n, qp_max_iter)
     qp = _CACHE.get(key)
     if qp is None:
-        qp = _ClarabelQP(n) if backend == "clarabel" else _CvxpyQP(n)
+        qp = (_ClarabelQP if backend == "clarabel" else _CvxpyQP)(n, qp_max_iter)
         _CACHE[key] = qp
         while len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)
@@ -361,12 +393,17 @@ def min_curvature(
     tol_radpm: float = DEFAULT_TOL_RADPM,
     backend: str = "clarabel",
     bounds_m: tuple[np.ndarray, np.ndarray] | None = None,
+    qp_max_iter: int = DEFAULT_QP_MAX_ITER,
+    min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO,
 ) -> MinCurvResult:
     """The minimum-curvature line on ``track`` for a vehicle ``width_m`` wide.
 
     ``max_iterations`` = 1 solves the single QP linearized at the reference line; more
     re-linearize (IQP) until max |κ_k − κ_{k−1}| < ``tol_radpm``. Raises :class:`InputError` for
     infeasible bounds or bad options, :class:`QpFailure` when Clarabel does not solve a QP.
+    ``bounds_m`` = (lb, ub) replaces the bounds from ``width_m``/``margin_m`` (used to compare
+    with another line inside that line's own limits); ``qp_max_iter`` is Clarabel's
+    iteration limit per QP; ``min_spacing_ratio``: see :func:`frame_bounds`.
     """
     if backend not in BACKENDS:
         raise InputError(f"unknown minimum-curvature backend '{backend}' (known: {', '.join(BACKENDS)})")
@@ -374,19 +411,22 @@ def min_curvature(
         raise InputError(f"max_iterations must be ≥ 1 (got {max_iterations})")
     if not (np.isfinite(tol_radpm) and tol_radpm > 0):
         raise InputError(f"tol_radpm must be > 0 (got {tol_radpm})")
+    if int(qp_max_iter) < 1:
+        raise InputError(f"qp_max_iter must be ≥ 1 (got {qp_max_iter})")
     t_start = time.perf_counter()
     if bounds_m is None:
         lb, ub = offset_bounds(track, width_m, margin_m)
     else:
-        lb, ub = (np.asarray(b, float) for b in bounds_m)
-        bad = np.flatnonzero(~(lb <= ub))
+        lb, ub = (np.broadcast_to(np.asarray(b, float), track.s_m.shape) for b in bounds_m)
+        bad = np.flatnonzero(~(lb <= ub))  # also catches NaN
         if len(bad):
             raise InputError(f"track {track.name}: lower bound above upper bound at s = {track.s_m[bad[0]]:.1f} m")
+    lb, ub = frame_bounds(track, lb, ub, min_spacing_ratio)
     n = track.n_points
     alpha = np.zeros(n)
     lin = linearize(_points(track, alpha))
     t0 = time.perf_counter()
-    qp = _qp_for(backend, n)
+    qp = _qp_for(backend, n, int(qp_max_iter))
     timings = {"setup": time.perf_counter() - t0, "linearize": 0.0, "qp": 0.0}
     history: list[dict[str, float]] = [
         {"iter": 0, "objective": curvature_cost(lin.kappa_radpm, lin.h_m if weighted else None),

@@ -24,7 +24,9 @@ BUILTIN_PLUGINS: dict[str, str] = {
     "initializers.centerline": "racebench.plugins.initializers.centerline",
     "initializers.groundtruth": "racebench.plugins.initializers.groundtruth",
     "initializers.tum_raceline": "racebench.plugins.initializers.tum_raceline",
+    "initializers.mincurv": "racebench.plugins.initializers.mincurv",
     "solvers.qss": "racebench.plugins.solvers.qss",
+    "solvers.mincurv": "racebench.plugins.solvers.mincurv",
 }
 """Built-in plugin name → module. Loaded exactly like third-party entry points."""
 
