@@ -169,3 +169,22 @@ def test_tum_tracks_sum_kappa_sq_no_worse_than_tums_line_in_its_limits(name):
     tum_cost = mc.curvature_cost(mc.line_curvature(track, d_tum))
     assert res.objective <= tum_cost
     assert np.sqrt(np.mean((res.d_m - d_tum) ** 2)) < 1.0  # the two lines agree closely
+
+
+def test_frame_bound_keeps_the_line_off_the_centre_of_curvature():
+    # R = 8 m with the inner border 0.5 m from the centre: the plain limit would be 6.5 m
+    track = circle(radius_m=8.0, w_left_m=7.5, w_right_m=3.0, n=200)
+    res = mc.min_curvature(track, width_m=2.0, min_spacing_ratio=0.5)
+    assert np.allclose(res.upper_m, 4.0, rtol=1e-3)  # (1 − ρ)·R, R from the track's spline
+    assert np.allclose(res.d_m, res.upper_m, atol=1e-6)
+    assert np.allclose(res.kappa_radpm, 1 / (8.0 - res.d_m), rtol=5e-4)
+    loose = mc.min_curvature(track, width_m=2.0, min_spacing_ratio=0.0)
+    assert np.allclose(loose.upper_m, 6.5)
+
+
+def test_frame_bound_without_room_names_track_and_s():
+    track = circle(radius_m=8.0, w_left_m=10.0, w_right_m=1.0, n=200)
+    with pytest.raises(InputError, match=r"track circle: at s = 0.0 m the reference line's curvature radius \(8.00 m\)"):
+        mc.min_curvature(track, width_m=11.0)
+    with pytest.raises(InputError, match="min_spacing_ratio"):
+        mc.min_curvature(track, width_m=2.0, min_spacing_ratio=1.0)

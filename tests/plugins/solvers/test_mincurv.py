@@ -1,0 +1,102 @@
+"""The ``mincurv`` solver plugin: the MC line with its QSS speed profile, options, failures."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from racebench.errors import InputError
+from racebench.harness.plugins import load_registry
+from racebench.mincurv import min_curvature
+from racebench.raceline import Raceline
+from racebench.track import Track
+
+
+@pytest.fixture(scope="module")
+def registry():
+    return load_registry()
+
+
+@pytest.fixture(scope="module")
+def f1(registry):
+    return registry.vehicle("f1")
+
+
+def ellipse() -> Track:
+    t = np.linspace(0.0, 2 * np.pi, 200, endpoint=False)
+    w = np.full(200, 6.0)
+    return Track.from_points(80 * np.cos(t), 40 * np.sin(t), w, w, name="ellipse")
+
+
+def test_registered(registry):
+    assert "mincurv" in registry.solvers and "mc" in registry.initializers
+    assert registry.origin[("solvers", "mincurv")] == "solvers.mincurv"
+
+
+def test_solve_gives_mc_line_qss_speed_and_a_faster_lap_than_the_centerline(registry, f1):
+    track = ellipse()
+    seed = Raceline(track, np.zeros(track.n_points))
+    res = registry.solvers["mincurv"].solve(seed, f1, {"seed": "geometry"})
+    assert res.status == "ok" and res.solver_status == "Solved" and res.message == ""
+    line = res.raceline
+    assert np.allclose(line.d_m, min_curvature(track, f1.optimization_width_m).d_m, atol=1e-9)
+    half = f1.optimization_width_m / 2
+    assert np.all(np.abs(line.d_m) <= 6.0 - half + 1e-9)
+    assert line.v_mps is not None and np.all(line.v_mps > 0)
+    cl = registry.solvers["qss"].solve(seed, f1, {}).raceline
+    assert line.lap_time_s < cl.lap_time_s - 0.1
+    assert res.iterations == len(res.history) - 1 >= 2
+    assert res.metrics["iqp_converged"] == 1.0
+    assert res.metrics["kappa_sq_sum"] == pytest.approx(res.history[-1]["objective"])
+    assert {"qp", "linearize", "mincurv", "qss"} <= set(res.timings_s)
+
+
+def test_options_change_the_limits_and_backends_agree(registry, f1):
+    track = ellipse()
+    seed = Raceline(track, np.zeros(track.n_points))
+    solver = registry.solvers["mincurv"]
+    wide = solver.solve(seed, f1, {"width_m": "6", "margin_m": "0.5"}).raceline
+    assert np.max(np.abs(wide.d_m)) <= 6.0 - 3.0 - 0.5 + 1e-9
+    assert np.max(np.abs(wide.d_m)) > 2.4  # it still uses the (smaller) room
+    a = solver.solve(seed, f1, {"backend": "clarabel"}).raceline
+    b = solver.solve(seed, f1, {"backend": "cvxpy"}).raceline
+    assert np.allclose(a.d_m, b.d_m, atol=1e-5)
+    weighted = solver.solve(seed, f1, {"weighted": "true", "iterations": "3", "tol_radpm": "1e-9"})
+    assert weighted.iterations == 3 and weighted.message.startswith("IQP stopped at the cap of 3")
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"widht_m": "2"}, "unknown option 'widht_m'"),
+    ({"weighted": "maybe"}, "weighted='maybe' is not true or false"),
+    ({"iterations": "many"}, "iterations='many' is not a whole number"),
+    ({"backend": "osqp"}, "backend='osqp'"),
+    ({"margin_m": "5"}, "track ellipse: too narrow"),
+])
+def test_bad_options_are_one_line_input_errors(registry, f1, options, match):
+    track = ellipse()
+    with pytest.raises(InputError, match=match):
+        registry.solvers["mincurv"].solve(Raceline(track, np.zeros(track.n_points)), f1, options)
+
+
+def test_clarabel_failure_is_a_failed_result_with_clarabels_status(registry, f1):
+    track = ellipse()
+    res = registry.solvers["mincurv"].solve(Raceline(track, np.zeros(track.n_points)), f1, {"qp_max_iter": "2"})
+    assert res.status == "failed" and res.raceline is None
+    assert res.solver_status == "MaxIterations"
+    assert "track ellipse" in res.message and "MaxIterations" in res.message
+
+
+@pytest.mark.parametrize("name", ["Spielberg", "Norisring"])
+def test_tum_track_mc_line_is_faster_than_the_centerline(registry, f1, name):
+    root = os.environ.get("RACEBENCH_DATA") or str(Path(__file__).resolve().parents[4] / "shared" / "data")
+    if not (Path(root) / "tracks" / "tum-racetrack-database").is_dir():
+        pytest.fail("the TUM database is missing: set RACEBENCH_DATA to ../shared/data")
+    track = registry.track_providers["tum"].load(name, 2.0)
+    seed = Raceline(track, np.zeros(track.n_points))
+    res = registry.solvers["mincurv"].solve(seed, f1, {})
+    assert res.status == "ok" and res.metrics["iqp_converged"] == 1.0
+    cl = registry.solvers["qss"].solve(seed, f1, {}).raceline
+    assert res.raceline.lap_time_s < 0.95 * cl.lap_time_s
