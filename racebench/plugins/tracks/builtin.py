@@ -79,6 +79,10 @@ class BuiltinTracks:
     def names(self) -> list[str]:
         return list(LAYOUTS)
 
+    def describe(self, name: str) -> str:
+        lay = LAYOUTS[name]
+        return f"{lay['description']} (vehicle: {lay['vehicle']})"
+
     def load(self, name: str, step_m: float) -> Track:
         if name not in LAYOUTS:
             raise InputError(f"unknown builtin track '{name}' (known: {', '.join(LAYOUTS)})")

@@ -44,6 +44,9 @@ class TumTracks:
         root = database_dir()
         return sorted(p.stem for p in (root / "tracks").glob("*.csv")) if root else []
 
+    def describe(self, name: str) -> str:
+        return "TUM racetrack database (vehicle: f1)"
+
     def load(self, name: str, step_m: float) -> Track:
         root = database_dir()
         if root is None:
@@ -77,3 +80,55 @@ def _expert_line(track: Track, name: str) -> np.ndarray | None:
 @hookimpl
 def racebench_track_providers():
     return [TumTracks()]
+
+
+TUM_ARCHIVE_URL = "https://github.com/TUMFTM/racetrack-database/archive/refs/heads/master.zip"
+
+
+def fetch_database(source: str = TUM_ARCHIVE_URL, dest: Path | None = None) -> Path:
+    """Download (or copy) the database archive and unpack tracks/, racelines/ and LICENSE.
+
+    ``source`` is a URL or a local path to the GitHub zip archive. Returns the database folder.
+    """
+    import io
+    import shutil
+    import urllib.request
+    import zipfile
+
+    from racebench.data import cache_dir
+
+    dest = Path(dest) if dest else cache_dir() / DB_RELATIVE
+    try:
+        if Path(source).is_file():
+            data = Path(source).read_bytes()
+        else:
+            with urllib.request.urlopen(source, timeout=60) as resp:
+                data = resp.read()
+        archive = zipfile.ZipFile(io.BytesIO(data))
+    except (OSError, zipfile.BadZipFile) as exc:
+        raise InputError(f"cannot fetch the TUM racetrack database from {source}: {exc}") from None
+    members = [m for m in archive.namelist() if not m.endswith("/")]
+    wanted = [m for m in members if _db_relpath(m) is not None]
+    if not any(_db_relpath(m).startswith("tracks/") for m in wanted):
+        raise InputError(f"{source}: no tracks/*.csv inside; is it the racetrack-database archive?")
+    tmp = dest.with_name(dest.name + ".partial")
+    shutil.rmtree(tmp, ignore_errors=True)
+    for m in wanted:
+        target = tmp / _db_relpath(m)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(archive.read(m))
+    shutil.rmtree(dest, ignore_errors=True)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp.rename(dest)
+    return dest
+
+
+def _db_relpath(member: str) -> str | None:
+    """'racetrack-database-master/tracks/Monza.csv' → 'tracks/Monza.csv' (others: None)."""
+    parts = member.split("/")
+    for i, part in enumerate(parts):
+        if part in ("tracks", "racelines") and member.endswith(".csv") and len(parts) == i + 2:
+            return f"{part}/{parts[-1]}"
+    if parts[-1] == "LICENSE" and len(parts) <= 2:
+        return "LICENSE"
+    return None

@@ -1,0 +1,1 @@
+"""Example third-party racebench plugin (see plugin.py)."""

@@ -1,0 +1,220 @@
+"""The ``bench`` command line."""
+
+from __future__ import annotations
+
+import sys
+from datetime import datetime
+from pathlib import Path
+
+import click
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from racebench.errors import RacebenchError
+from racebench.harness.plugins import load_registry
+from racebench.harness.results import ResultStore
+from racebench.harness.runner import AUTO_VEHICLE, TrackResolver, plan_runs, run_plan
+from racebench.track import DEFAULT_STEP_M
+
+console = Console(width=None if sys.stdout.isatty() else 160)
+KINDS = ["initializers", "solvers", "tracks", "vehicles"]
+
+
+class BenchGroup(click.Group):
+    """Reports racebench's own errors as one line instead of a traceback."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except RacebenchError as exc:
+            Console(stderr=True).print(f"[bold red]error:[/] {exc}", highlight=False)
+            sys.exit(2)
+
+
+@click.group(cls=BenchGroup)
+@click.version_option(package_name="racebench")
+def main():
+    """racebench: benchmark seeds (initializers) and solvers for racing-line optimization.
+
+    \b
+    Start here:
+      bench list                          what is installed (tracks, vehicles, seeds, solvers)
+      bench run --init all --track all    every seed on every track with the qss solver
+      bench show track builtin:hairpin    a PNG of a track with its borders and lines
+    Results go to results/<run-name>/ (results.parquet: one row per run).
+    """
+
+
+# ---------------------------------------------------------------------------- list
+@main.command("list")
+@click.argument("kind", required=False, type=click.Choice(KINDS))
+def list_cmd(kind):
+    """List installed plugins: initializers, solvers, tracks or vehicles (default: all)."""
+    reg = load_registry()
+    for k in [kind] if kind else KINDS:
+        table = Table(title=k, title_justify="left", show_lines=False)
+        table.add_column("name", style="bold cyan")
+        table.add_column("plugin")
+        table.add_column("description")
+        if k == "tracks":
+            resolver = TrackResolver(reg)
+            for name in resolver.all_names():
+                ns = name.split(":", 1)[0]
+                describe = getattr(reg.track_providers[ns], "describe", None)
+                table.add_row(name, reg.origin[("track_providers", ns)],
+                              describe(name.split(":", 1)[1]) if describe else "")
+            for ns, prov in reg.track_providers.items():
+                if hasattr(prov, "accepts"):
+                    table.add_row(f"{ns}:<path>", reg.origin[("track_providers", ns)], "any file given by path")
+        else:
+            table_src = getattr(reg, k)
+            for name, obj in table_src.items():
+                desc = getattr(obj, "description", "")
+                table.add_row(name, reg.origin[(k, name)], desc)
+        console.print(table)
+    for name, why in reg.failed.items():
+        console.print(f"[red]plugin '{name}' failed to load:[/] {why}", highlight=False)
+
+
+# ---------------------------------------------------------------------------- run
+def _parse_options(pairs: tuple[str, ...]) -> dict[str, str]:
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise click.BadParameter(f"expected key=value, got {pair!r}", param_hint="--option")
+        out[key.strip()] = value.strip()
+    return out
+
+
+@main.command()
+@click.option("--init", "inits", default="all", show_default=True,
+              help="Initializers (seed lines), comma-separated, or 'all'.")
+@click.option("--solver", "solvers", default="qss", show_default=True, help="Solvers, comma-separated, or 'all'.")
+@click.option("--track", "tracks", default="all", show_default=True,
+              help="Tracks: 'tum:Monza', a bare name, a CSV path, comma-separated, or 'all'.")
+@click.option("--vehicle", "vehicles", default=AUTO_VEHICLE, show_default=True,
+              help="Vehicles by name or TOML path, comma-separated; 'auto' = each track's default.")
+@click.option("--step", "step_m", type=float, default=DEFAULT_STEP_M, show_default=True,
+              help="Arc-length step of the track grid [m] (RoboRacer tracks use ≤ 0.1 m).")
+@click.option("--repeat", type=click.IntRange(1), default=1, show_default=True, help="Repetitions of each run.")
+@click.option("--seed", "seed_mode", default=None, help="How a solver uses the seed (mintime: geometry|full).")
+@click.option("--option", "-o", "option_pairs", multiple=True, metavar="KEY=VALUE",
+              help="Solver option, repeatable (e.g. -o max_iter=500).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("results"),
+              show_default=True, help="Output folder.")
+@click.option("--name", "run_name", default=None, help="Run name (sub-folder of --out). Default: a timestamp.")
+@click.option("--resume", is_flag=True, help="Continue a run: skip runs already done (default: latest run).")
+def run(inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, option_pairs, out_dir, run_name, resume):
+    """Run the cross product tracks × vehicles × initializers × solvers and record every run."""
+    reg = load_registry()
+    for name, why in reg.failed.items():
+        console.print(f"[yellow]plugin '{name}' failed to load and is left out:[/] {why}", highlight=False)
+    options = _parse_options(option_pairs)
+    if seed_mode:
+        options["seed"] = seed_mode
+    resolver = TrackResolver(reg)
+    plan = plan_runs(reg, resolver, tracks=tracks, initializers=inits, solvers=solvers, vehicles=vehicles,
+                     repetitions=repeat, step_m=step_m, options=options)
+    run_name = run_name or (_latest_run(out_dir) if resume else None) or datetime.now().strftime("run-%Y%m%d-%H%M%S")
+    store = ResultStore(out_dir / run_name)
+    if not resume and store.rows():
+        raise RacebenchError(f"{store.root} already holds {len(store.rows())} runs: use --resume or another --name")
+    console.print(f"[bold]{len(plan.specs)} runs[/] → {store.root}")
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=console, transient=False) as progress:
+        task = progress.add_task("starting", total=len(plan.specs))
+
+        def on_progress(spec, row):
+            if row is None:
+                progress.update(task, description=f"{spec.track} · {spec.initializer} → {spec.solver}")
+            else:
+                progress.advance(task)
+
+        rows = run_plan(plan, reg, store, run_name=run_name, resume=resume, resolver=resolver,
+                        on_progress=on_progress)
+    console.print(summary_table(rows))
+    counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "failed", "skipped", "resumed")}
+    console.print(", ".join(f"{n} {s}" for s, n in counts.items() if n) + f"; results: {store.table_path}")
+
+
+def _latest_run(out_dir: Path) -> str | None:
+    runs = sorted((p for p in out_dir.glob("*/runs") if p.is_dir()), key=lambda p: p.stat().st_mtime)
+    return runs[-1].parent.name if runs else None
+
+
+def _fmt(value, fmt: str) -> str:
+    return "" if value is None or value != value else format(value, fmt)
+
+
+def summary_table(rows: list[dict]) -> Table:
+    """One line per run; the reasons of skipped and failed runs go in the caption."""
+    table = Table(title="summary", title_justify="left", caption_justify="left")
+    for col, justify in [("track", "left"), ("vehicle", "left"), ("init", "left"), ("solver", "left"),
+                         ("status", "left"), ("iter", "right"), ("init [s]", "right"), ("solve [s]", "right"),
+                         ("lap [s]", "right")]:
+        table.add_column(col, justify=justify, no_wrap=True)
+    style = {"ok": "green", "failed": "red", "skipped": "yellow", "resumed": "dim"}
+    notes = []
+    for r in rows:
+        table.add_row(
+            r["track"], r["vehicle"], r["initializer"], r["solver"],
+            f"[{style.get(r['status'], '')}]{r['status']}[/]", _fmt(r.get("iterations"), "d"),
+            _fmt(r.get("init_time_s"), ".3f"), _fmt(r.get("solve_time_s"), ".3f"),
+            _fmt(r.get("lap_time_s"), ".3f"),
+        )
+        if r["status"] in ("failed", "skipped") and r.get("message"):
+            notes.append(f"{r['status']}: {r['track']} · {r['initializer']} → {r['solver']}: {r['message']}")
+    if notes:
+        table.caption = "\n".join(dict.fromkeys(notes))
+    return table
+
+
+# ---------------------------------------------------------------------------- show
+@main.group()
+def show():
+    """Plot things to PNG."""
+
+
+@show.command("track")
+@click.argument("name")
+@click.option("--step", "step_m", type=float, default=DEFAULT_STEP_M, show_default=True, help="Grid step [m].")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="PNG file (default: results/track-<name>.png).")
+def show_track(name, step_m, out_path):
+    """A track with its borders, reference line and the lines that come with it."""
+    from racebench.harness.plots import plot_track
+
+    reg = load_registry()
+    resolver = TrackResolver(reg)
+    spec = resolver.canonical(name)
+    track = resolver.load(spec, step_m)
+    out_path = out_path or Path("results") / f"track-{spec.replace(':', '-').replace('/', '_')}.png"
+    plot_track(track, out_path)
+    console.print(f"{track!r}: lines {', '.join(track.lines) or 'none'} → {out_path}")
+
+
+# ---------------------------------------------------------------------------- tracks
+@main.group()
+def tracks():
+    """Manage track data."""
+
+
+@tracks.command("fetch")
+@click.argument("database", type=click.Choice(["tum"]))
+@click.option("--source", default=None, help="URL or local path of the database zip archive.")
+@click.option("--dest", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Target folder (default: the user cache, where the tum plugin looks).")
+def tracks_fetch(database, source, dest):
+    """Download the TUM racetrack database (from its public GitHub repository)."""
+    from racebench.plugins.tracks.tum import TUM_ARCHIVE_URL, fetch_database
+
+    with console.status(f"fetching {source or TUM_ARCHIVE_URL}"):
+        folder = fetch_database(source or TUM_ARCHIVE_URL, dest)
+    n = len(list((folder / "tracks").glob("*.csv")))
+    console.print(f"{n} tracks → {folder}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,81 @@
+"""PNG plots: a track with its borders and lines, speed profiles, convergence curves."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from racebench.track import Track  # noqa: E402
+
+
+def plot_track(track: Track, path: Path | str, lines: dict[str, np.ndarray] | None = None) -> Path:
+    """Borders, reference line and every named line d(s) (default: the track's own lines)."""
+    path = Path(path)
+    lines = track.lines if lines is None else lines
+    left, right = track.borders()
+    fig, ax = plt.subplots(figsize=(9, 8))
+    ax.fill(np.r_[left[:, 0], right[::-1, 0]], np.r_[left[:, 1], right[::-1, 1]], color="0.92", lw=0)
+    ax.plot(*np.vstack([left, left[:1]]).T, color="0.3", lw=0.8, label="borders")
+    ax.plot(*np.vstack([right, right[:1]]).T, color="0.3", lw=0.8)
+    ax.plot(np.r_[track.x_m, track.x_m[0]], np.r_[track.y_m, track.y_m[0]], "--", color="0.5", lw=0.7,
+            label="reference line")
+    for name, d in lines.items():
+        x, y = track.to_cartesian(track.s_m, d)
+        ax.plot(np.r_[x, x[0]], np.r_[y, y[0]], lw=1.2, label=name)
+    ax.plot(track.x_m[0], track.y_m[0], "k>", ms=8, label="start")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{track.name}: {track.length_m:.0f} m, {track.n_points} points @ {track.step_m:.2f} m")
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def plot_speed_profiles(profiles: dict[str, tuple[np.ndarray, np.ndarray]], path: Path | str,
+                        title: str = "") -> Path:
+    """v(s) of several runs: ``{label: (s_m, v_mps)}``."""
+    path = Path(path)
+    fig, ax = plt.subplots(figsize=(10, 4))
+    for label, (s, v) in profiles.items():
+        ax.plot(s, np.asarray(v) * 3.6, lw=1, label=label)
+    ax.set_xlabel("s [m]")
+    ax.set_ylabel("v [km/h]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def plot_convergence(histories: dict[str, "object"], path: Path | str, title: str = "") -> Path:
+    """Per-iteration primal/dual infeasibility and objective: ``{label: DataFrame}``."""
+    path = Path(path)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    for label, h in histories.items():
+        it = h["iteration"] if "iteration" in h else np.arange(len(h))
+        for ax, col in zip(axes, ["objective", "inf_pr", "inf_du"]):
+            if col in h:
+                ax.plot(it, h[col], lw=1, label=label)
+    for ax, col in zip(axes, ["objective", "primal infeasibility", "dual infeasibility"]):
+        ax.set_xlabel("IPOPT iteration")
+        ax.set_title(col)
+        if col != "objective":
+            ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
