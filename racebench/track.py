@@ -16,7 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline, splev, splprep
+from scipy import sparse
+from scipy.interpolate import CubicSpline
+from scipy.sparse.linalg import spsolve
 from scipy.spatial import cKDTree
 
 from racebench.errors import InputError
@@ -56,15 +58,15 @@ class Track:
         *,
         name: str,
         step_m: float = DEFAULT_STEP_M,
-        smoothing: float | None = None,
+        smoothing_m: float | None = None,
         vehicle: str = "f1",
         source: str = "",
     ) -> "Track":
         """Fit, smooth and resample raw closed centre-line points (last point not repeated).
 
-        ``smoothing`` is the mean squared deviation (m²) allowed between the raw points and the
-        smoothed line; the default (0.01 m², i.e. ~10 cm) removes digitization noise from map
-        data without moving the line visibly.
+        ``smoothing_m`` is the shortest wavelength [m] the smoothing keeps (default: twice the
+        median raw point spacing, ~10 m for the TUM database): it removes digitization noise
+        from map data while a circle keeps its radius to well under a millimetre.
         """
         where = source or name
         x, y, wr, wl = (np.asarray(a, dtype=float).ravel() for a in (x_m, y_m, w_right_m, w_left_m))
@@ -86,21 +88,29 @@ class Track:
             )
         _check_self_intersection(x, y, where)
 
-        # Periodic smoothing spline through the raw points (chord-length parameter).
+        # Periodic interpolating spline through the raw points (chord-length parameter u),
+        # sampled densely, then smoothed by a periodic penalized least-squares fit (the discrete
+        # smoothing spline, Whittaker 1923 / Eilers 2003): (I + λ·DᵀD) z = y with D the cyclic
+        # third difference. ``smoothing_m`` is the wavelength below which wiggles are damped.
+        spacing = float(np.median(seg))
         u_raw = np.concatenate([[0.0], np.cumsum(seg)])
-        xs, ys = np.append(x, x[0]), np.append(y, y[0])
-        s_smooth = len(xs) * (0.01 if smoothing is None else smoothing)
-        tck, _ = splprep([xs, ys], u=u_raw, s=s_smooth, per=1, k=3, quiet=2)
-        # Arc length of the smoothed curve from a dense sampling.
-        u_dense = np.linspace(0.0, u_raw[-1], max(20 * len(xs), 4000) + 1)
-        dx, dy = splev(u_dense, tck, der=1)
-        speed = np.hypot(dx, dy)
-        arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(u_dense))])
+        raw = CubicSpline(u_raw, np.column_stack([np.append(x, x[0]), np.append(y, y[0])]), bc_type="periodic")
+        h = min(1.0, spacing / 4)
+        n_dense = int(np.ceil(u_raw[-1] / h))
+        u_dense = np.arange(n_dense) * (u_raw[-1] / n_dense)
+        wavelength = 2.0 * spacing if smoothing_m is None else smoothing_m
+        dense = _periodic_smooth(raw(u_dense), wavelength / (u_raw[-1] / n_dense))
+        # Arc length of the smoothed curve, then the constant-step grid.
+        u_ext = np.append(u_dense, u_raw[-1])
+        fine = CubicSpline(u_ext, np.vstack([dense, dense[:1]]), bc_type="periodic")
+        u_quad = np.linspace(0.0, u_raw[-1], 8 * n_dense + 1)
+        speed = np.linalg.norm(fine(u_quad, 1), axis=1)
+        arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(u_quad))])
         length = float(arc[-1])
         n = max(int(round(length / step_m)), MIN_RAW_POINTS)
         s_grid = np.arange(n) * (length / n)
-        u_grid = np.interp(s_grid, arc, u_dense)
-        gx, gy = splev(u_grid, tck)
+        u_grid = np.interp(s_grid, arc, u_quad)
+        gx, gy = fine(u_grid).T
         w_r = np.interp(u_grid, u_raw, np.append(wr, wr[0]))
         w_l = np.interp(u_grid, u_raw, np.append(wl, wl[0]))
         return cls.from_grid(
@@ -211,6 +221,50 @@ class Track:
         d = (py - c[:, 1]) * t[:, 0] - (px - c[:, 0]) * t[:, 1]
         return s.reshape(shape), d.reshape(shape)
 
+    def offsets_of_line(self, x_m, y_m, sample_m: float = 0.5) -> np.ndarray:
+        """d on the grid of a closed curve given by points: where it crosses each normal.
+
+        This is the exact inverse of ``to_cartesian(s_m, d)`` and stays well defined where
+        orthogonal projection is not: a line that passes near the centre of curvature of a
+        tight hairpin projects onto a tiny s interval, but still crosses every normal once.
+        The curve is joined by a periodic cubic spline and split into ``sample_m`` chords.
+        """
+        x, y = np.asarray(x_m, float), np.asarray(y_m, float)
+        seg = np.hypot(np.diff(x, append=x[0]), np.diff(y, append=y[0]))
+        keep = seg > 1e-6
+        x, y, seg = x[keep], y[keep], seg[keep]
+        u = np.concatenate([[0.0], np.cumsum(seg)])
+        curve = CubicSpline(u, np.column_stack([np.append(x, x[0]), np.append(y, y[0])]), bc_type="periodic")
+        a = curve(np.linspace(0.0, u[-1], max(int(np.ceil(u[-1] / sample_m)), 8), endpoint=False))
+        b = np.roll(a, -1, axis=0)
+        c = np.column_stack([self.x_m, self.y_m])
+        nrm = self.normal
+        reach = float(np.max(np.maximum(self.w_left_m, self.w_right_m))) * 2 + 2 * sample_m
+        pairs = cKDTree(0.5 * (a + b)).query_ball_point(c, r=reach)
+        gi = np.repeat(np.arange(len(c)), [len(p) for p in pairs])
+        sj = np.fromiter((j for p in pairs for j in p), dtype=int, count=len(gi))
+        # c_i + t n_i = a_j + v (b_j - a_j): solve the 2×2 system for (t, v) per pair
+        e = b[sj] - a[sj]
+        r = a[sj] - c[gi]
+        nx, ny = nrm[gi, 0], nrm[gi, 1]
+        det = -nx * e[:, 1] + ny * e[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (-r[:, 0] * e[:, 1] + r[:, 1] * e[:, 0]) / det
+            v = (nx * r[:, 1] - ny * r[:, 0]) / det
+        hit = np.isfinite(t) & (v >= 0) & (v < 1)
+        d = np.full(len(c), np.nan)
+        order = np.lexsort((np.abs(t[hit]), gi[hit]))
+        first = np.unique(gi[hit][order], return_index=True)
+        d[first[0]] = t[hit][order][first[1]]
+        missing = np.isnan(d)
+        if missing.any():  # the curve misses some normals: fall back to orthogonal projection
+            s_p, d_p = self.to_frenet(a[:, 0], a[:, 1])
+            srt = np.argsort(s_p)
+            s_p, d_p = s_p[srt], d_p[srt]
+            s_ext = np.concatenate([s_p[-1:] - self.length_m, s_p, s_p[:1] + self.length_m])
+            d[missing] = np.interp(self.s_m[missing], s_ext, np.concatenate([d_p[-1:], d_p, d_p[:1]]))
+        return d
+
     def _nearest_s(self, px, py) -> np.ndarray:
         tree = self.__dict__.get("_tree")
         if tree is None:
@@ -243,6 +297,20 @@ class Track:
 
 
 # ---------------------------------------------------------------------- helpers
+def _periodic_smooth(points: np.ndarray, wavelength_samples: float) -> np.ndarray:
+    """Periodic Whittaker smoother with third differences; cut-off at ``wavelength_samples``."""
+    n = len(points)
+    if wavelength_samples <= 1.0:
+        return points
+    lam = (wavelength_samples / (2 * np.pi)) ** 6
+    eye = sparse.identity(n, format="csr")
+    shift = sparse.csr_matrix((np.ones(n), (np.arange(n), (np.arange(n) + 1) % n)), shape=(n, n))
+    diff = shift - eye
+    d3 = diff @ diff @ diff
+    system = (eye + lam * (d3.T @ d3)).tocsc()
+    return np.column_stack([spsolve(system, points[:, k]) for k in range(points.shape[1])])
+
+
 def _periodic_spline(s, x, y, length) -> CubicSpline:
     s_ext = np.append(s, length)
     pts = np.column_stack([np.append(x, x[0]), np.append(y, y[0])])
@@ -276,6 +344,9 @@ def _check_self_intersection(x, y, where: str) -> None:
     p = np.column_stack([x, y])
     q = np.roll(p, -1, axis=0)
     n = len(p)
+    for i, j in sorted(cKDTree(p).query_pairs(1e-6)):
+        if 1 < j - i < n - 1:
+            raise InputError(f"{where}: reference line intersects itself: rows {i + 1} and {j + 1} are the same point")
     idx = np.arange(n)
     for start in range(0, n, 512):
         i = idx[start:start + 512, None]
@@ -286,7 +357,8 @@ def _check_self_intersection(x, y, where: str) -> None:
         o2 = _orient(a, b, d)
         o3 = _orient(c, d, a)
         o4 = _orient(c, d, b)
-        cross = (o1 * o2 < 0) & (o3 * o4 < 0)
+        p12, p34 = o1 * o2, o3 * o4
+        cross = ((p12 < 0) & (p34 <= 0)) | ((p12 <= 0) & (p34 < 0))  # touching counts, collinear not
         adjacent = (np.abs(i - j) <= 1) | (np.abs(i - j) >= n - 1)
         hit = np.argwhere(cross & ~adjacent & (j > i))
         if len(hit):

@@ -93,7 +93,7 @@ class BuiltinTracks:
         # A RoboRacer track at the F1 default step of 2 m would have ~15 points: use 0.1 m there
         # unless the caller asks for something finer.
         step = min(step_m, 0.1) if lay["vehicle"] == "roboracer" else step_m
-        track = Track.from_points(x, y, w, w, name=f"builtin:{name}", step_m=step, smoothing=1e-6,
+        track = Track.from_points(x, y, w, w, name=f"builtin:{name}", step_m=step, smoothing_m=2.0 if lay['vehicle'] == 'roboracer' else 20.0,
                                   vehicle=lay["vehicle"], source=f"racebench builtin layout '{name}'")
         track.meta["description"] = lay["description"]
         return track

@@ -12,7 +12,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from racebench import hookimpl
 from racebench.data import find_data
@@ -24,17 +23,6 @@ DB_RELATIVE = "tracks/tum-racetrack-database"
 
 def database_dir() -> Path | None:
     return find_data(DB_RELATIVE)
-
-
-def line_offsets(track: Track, x_m, y_m) -> np.ndarray:
-    """A closed line given by points, as d(s) on the track's grid (periodic cubic spline)."""
-    s, d = track.to_frenet(x_m, y_m)
-    order = np.argsort(s)
-    s, d = s[order], d[order]
-    keep = np.diff(s, append=s[0] + track.length_m) > 1e-6
-    s, d = s[keep], d[keep]
-    spline = CubicSpline(np.append(s, s[0] + track.length_m), np.append(d, d[0]), bc_type="periodic")
-    return spline(np.where(track.s_m < s[0], track.s_m + track.length_m, track.s_m))
 
 
 class TumTracks:
@@ -61,7 +49,7 @@ class TumTracks:
         raceline = root / "racelines" / f"{name}.csv"
         if raceline.is_file():
             xy = read_numeric_csv(raceline, n_cols=2)
-            track.lines["tum-raceline"] = line_offsets(track, xy[:, 0], xy[:, 1])
+            track.lines["tum-raceline"] = track.offsets_of_line(xy[:, 0], xy[:, 1])
         expert = _expert_line(track, name)
         if expert is not None:
             track.lines["gt"] = expert

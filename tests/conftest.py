@@ -1,0 +1,61 @@
+"""Shared fixtures: the data folder from RACEBENCH_DATA, small synthetic tracks, vehicles."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from racebench.track import Track
+from racebench.vehicle import load_vehicle
+
+VEHICLES = Path(__file__).resolve().parents[1] / "racebench" / "plugins" / "vehicles"
+
+
+def data_root() -> Path | None:
+    root = os.environ.get("RACEBENCH_DATA")
+    if root and (Path(root) / "tracks" / "tum-racetrack-database" / "tracks").is_dir():
+        return Path(root)
+    here = Path(__file__).resolve().parents[2] / "shared" / "data"
+    return here if here.is_dir() else None
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    root = data_root()
+    if root is None:
+        pytest.fail("the shared data folder is missing: set RACEBENCH_DATA to ../shared/data")
+    return root
+
+
+@pytest.fixture(autouse=True)
+def _isolated_cache(tmp_path_factory, monkeypatch):
+    """Each test gets its own user cache; RACEBENCH_DATA points at the shared data."""
+    monkeypatch.setenv("RACEBENCH_CACHE", str(tmp_path_factory.mktemp("cache")))
+    root = data_root()
+    if root is not None:
+        monkeypatch.setenv("RACEBENCH_DATA", str(root))
+
+
+def circle_points(radius_m: float, n: int = 400, half_width_m: float = 5.0):
+    phi = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    x, y = radius_m * np.cos(phi), radius_m * np.sin(phi)
+    w = np.full(n, half_width_m)
+    return x, y, w, w
+
+
+@pytest.fixture
+def circle_track() -> Track:
+    return Track.from_points(*circle_points(100.0), name="circle", step_m=2.0)
+
+
+@pytest.fixture(scope="session")
+def f1():
+    return load_vehicle(VEHICLES / "f1.toml")
+
+
+@pytest.fixture(scope="session")
+def roboracer():
+    return load_vehicle(VEHICLES / "roboracer.toml")

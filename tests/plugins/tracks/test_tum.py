@@ -1,0 +1,83 @@
+"""TUM database tracks: loading, TUM's raceline as its own line, fetching from an archive."""
+
+import io
+import zipfile
+
+import numpy as np
+import pytest
+
+from racebench.errors import InputError
+from racebench.plugins.tracks.tum import TumTracks, fetch_database
+
+
+def test_names_and_load(shared_data):
+    tum = TumTracks()
+    assert len(tum.names()) == 21 and "Monza" in tum.names()
+    t = tum.load("Spielberg", 2.0)
+    assert t.name == "tum:Spielberg" and t.vehicle == "f1"
+    assert "tum-raceline" in t.lines and "gt" != "tum-raceline"
+
+
+def test_tum_raceline_round_trips_to_its_points(shared_data):
+    t = TumTracks().load("Monza", 2.0)
+    raw = np.loadtxt(shared_data / "tracks/tum-racetrack-database/racelines/Monza.csv", delimiter=",")
+    x, y = t.to_cartesian(t.s_m, t.lines["tum-raceline"])
+    # every raw raceline point lies on the reconstructed line (within a few cm)
+    from scipy.spatial import cKDTree
+
+    dense_s = np.linspace(0, t.length_m, 20 * t.n_points, endpoint=False)
+    dx, dy = t.to_cartesian(dense_s, t.interp(t.lines["tum-raceline"], dense_s))
+    dist, _ = cKDTree(np.column_stack([dx, dy])).query(raw)
+    assert np.percentile(dist, 99) < 0.05
+
+
+def test_offsets_of_line_inverts_to_cartesian(shared_data):
+    t = TumTracks().load("Budapest", 2.0)
+    d = 3.0 * np.sin(t.s_m / 80.0)
+    x, y = t.to_cartesian(t.s_m, d)
+    assert np.abs(t.offsets_of_line(x, y) - d).max() < 0.01
+
+
+def test_unknown_track(shared_data):
+    with pytest.raises(InputError, match="unknown TUM track 'Monaco'"):
+        TumTracks().load("Monaco", 2.0)
+
+
+def test_missing_database(monkeypatch, tmp_path):
+    monkeypatch.setenv("RACEBENCH_DATA", str(tmp_path))
+    assert TumTracks().names() == []
+    with pytest.raises(InputError, match="bench tracks fetch tum"):
+        TumTracks().load("Monza", 2.0)
+
+
+def make_archive(shared_data, path, tracks=("Monza", "Spa")):
+    """A zip laid out like GitHub's archive of the repository (top folder + tracks/racelines)."""
+    db = shared_data / "tracks" / "tum-racetrack-database"
+    with zipfile.ZipFile(path, "w") as z:
+        for name in tracks:
+            z.write(db / "tracks" / f"{name}.csv", f"racetrack-database-master/tracks/{name}.csv")
+            z.write(db / "racelines" / f"{name}.csv", f"racetrack-database-master/racelines/{name}.csv")
+        z.write(db / "LICENSE", "racetrack-database-master/LICENSE")
+        z.writestr("racetrack-database-master/README.md", "readme")
+    return path
+
+
+def test_fetch_from_local_archive_into_cache(shared_data, tmp_path, monkeypatch):
+    archive = make_archive(shared_data, tmp_path / "master.zip")
+    monkeypatch.setenv("RACEBENCH_DATA", str(tmp_path / "empty"))  # only the cache remains
+    folder = fetch_database(str(archive))
+    assert sorted(p.name for p in (folder / "tracks").iterdir()) == ["Monza.csv", "Spa.csv"]
+    assert (folder / "LICENSE").is_file() and not (folder / "README.md").exists()
+    assert TumTracks().names() == ["Monza", "Spa"]
+    assert "tum-raceline" in TumTracks().load("Spa", 2.0).lines
+
+
+def test_fetch_rejects_a_wrong_archive(tmp_path):
+    bad = tmp_path / "bad.zip"
+    with zipfile.ZipFile(bad, "w") as z:
+        z.writestr("x/readme.txt", "hi")
+    with pytest.raises(InputError, match="no tracks/"):
+        fetch_database(str(bad))
+    (tmp_path / "notzip.zip").write_bytes(b"not a zip")
+    with pytest.raises(InputError, match="cannot fetch"):
+        fetch_database(str(tmp_path / "notzip.zip"))

@@ -1,0 +1,172 @@
+"""The track model: geometry with known answers, Frenet round trips, and bad input."""
+
+import numpy as np
+import pytest
+
+from racebench.errors import InputError
+from racebench.track import Track, read_track_csv
+from tests.conftest import circle_points
+
+
+def test_circle_geometry_is_exact(circle_track):
+    t = circle_track
+    assert t.length_m == pytest.approx(2 * np.pi * 100.0, rel=1e-5)
+    assert np.allclose(np.diff(t.s_m), t.step_m)
+    assert t.step_m == pytest.approx(2.0, rel=0.01)
+    assert np.allclose(t.kappa_radpm, 1 / 100.0, rtol=1e-4)
+    assert np.allclose(np.hypot(t.x_m, t.y_m), 100.0, atol=1e-3)
+    # heading of a counter-clockwise circle is the polar angle + 90°
+    assert np.allclose(np.diff(t.heading_rad), t.step_m / 100.0, rtol=1e-4)
+
+
+def test_normal_points_left_and_borders(circle_track):
+    left, right = circle_track.borders()
+    assert np.allclose(np.hypot(*left.T), 95.0, atol=1e-3)  # CCW: left is inside
+    assert np.allclose(np.hypot(*right.T), 105.0, atol=1e-3)
+
+
+def test_frenet_round_trip_circle(circle_track):
+    t = circle_track
+    rng = np.random.default_rng(0)
+    s = rng.uniform(0, t.length_m, 1000)
+    d = rng.uniform(-4, 4, 1000)
+    x, y = t.to_cartesian(s, d)
+    assert np.allclose(np.hypot(x, y), 100.0 - d, atol=1e-6)
+    s2, d2 = t.to_frenet(x, y)
+    gap = np.abs((s2 - s + t.length_m / 2) % t.length_m - t.length_m / 2)
+    assert gap.max() < 1e-6 and np.abs(d2 - d).max() < 1e-6
+
+
+def test_frenet_wraps_at_start_finish(circle_track):
+    t = circle_track
+    s = np.array([t.length_m - 0.3, 0.0, 0.2, t.length_m + 0.5, -0.5])
+    x, y = t.to_cartesian(s, np.zeros_like(s))
+    s2, _ = t.to_frenet(x, y)
+    assert np.allclose(s2, np.mod(s, t.length_m), atol=1e-6)
+    assert np.all((s2 >= 0) & (s2 < t.length_m))
+
+
+def test_all_tum_tracks_load_and_round_trip(shared_data):
+    folder = shared_data / "tracks" / "tum-racetrack-database" / "tracks"
+    paths = sorted(folder.glob("*.csv"))
+    assert len(paths) == 21
+    rng = np.random.default_rng(1)
+    for path in paths:
+        t = read_track_csv(path)
+        assert np.allclose(np.diff(t.s_m), 2.0, rtol=0.01), path.name
+        s = rng.uniform(0, t.length_m, 500)
+        d = rng.uniform(-0.8, 0.8, 500) * np.minimum(t.interp(t.w_left_m, s), t.interp(t.w_right_m, s))
+        x, y = t.to_cartesian(s, d)
+        s2, d2 = t.to_frenet(x, y)
+        x2, y2 = t.to_cartesian(s2, d2)
+        assert np.hypot(x2 - x, y2 - y).max() < 1e-3, path.name  # < 1 mm
+        assert np.abs(d2 - d).max() < 1e-3, path.name
+
+
+def test_tum_track_follows_raw_points(shared_data):
+    path = shared_data / "tracks" / "tum-racetrack-database" / "tracks" / "Monza.csv"
+    raw = np.loadtxt(path, delimiter=",", comments="#")
+    t = read_track_csv(path)
+    _, d = t.to_frenet(raw[:, 0], raw[:, 1])
+    assert np.abs(d).max() < 0.5  # smoothing moves the line by centimetres, not metres
+    assert t.length_m == pytest.approx(5790, rel=0.01)
+
+
+def test_resampled_keeps_geometry(circle_track):
+    t = circle_track.resampled(0.5)
+    assert t.step_m == pytest.approx(0.5, rel=0.01)
+    assert np.allclose(t.kappa_radpm, 0.01, rtol=1e-4)
+
+
+def test_check_fits_names_first_narrow_s(circle_track):
+    circle_track.check_fits(9.0)
+    with pytest.raises(InputError, match=r"too narrow .* at s = 0\.0 m"):
+        circle_track.check_fits(10.5)
+
+
+# ------------------------------------------------------------------- bad input
+def write(tmp_path, text, name="t.csv"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def csv_text(x, y, wr, wl):
+    rows = "\n".join(f"{a:.6f},{b:.6f},{c:.3f},{d:.3f}" for a, b, c, d in zip(x, y, wr, wl))
+    return "# x_m,y_m,w_tr_right_m,w_tr_left_m\n" + rows + "\n"
+
+
+@pytest.fixture
+def good_rows():
+    return [list(r) for r in zip(*circle_points(50.0, n=60, half_width_m=4.0))]
+
+
+def rows_text(rows):
+    return csv_text(*zip(*rows))
+
+
+def test_good_csv_loads(tmp_path, good_rows):
+    t = read_track_csv(write(tmp_path, rows_text(good_rows)))
+    assert t.name == "t" and t.length_m == pytest.approx(2 * np.pi * 50, rel=1e-3)
+
+
+def test_non_numeric_names_file_and_line(tmp_path, good_rows):
+    text = rows_text(good_rows).splitlines()
+    text[5] = "1.0,abc,4,4"
+    p = write(tmp_path, "\n".join(text))
+    with pytest.raises(InputError, match=r"t\.csv: line 6: not a number"):
+        read_track_csv(p)
+
+
+def test_wrong_column_count(tmp_path, good_rows):
+    text = rows_text(good_rows).splitlines()
+    text[3] = "1.0,2.0,4"
+    with pytest.raises(InputError, match=r"line 4: expected 4 comma-separated values, got 3"):
+        read_track_csv(write(tmp_path, "\n".join(text)))
+
+
+def test_nan_names_row_and_column(tmp_path, good_rows):
+    good_rows[7][2] = float("nan")
+    with pytest.raises(InputError, match=r"row 8: w_tr_right_m is not a finite number"):
+        read_track_csv(write(tmp_path, rows_text(good_rows)))
+
+
+@pytest.mark.parametrize("value", [0.0, -1.5])
+def test_non_positive_width(tmp_path, good_rows, value):
+    good_rows[10][3] = value
+    with pytest.raises(InputError, match=r"row 11: w_tr_left_m must be > 0"):
+        read_track_csv(write(tmp_path, rows_text(good_rows)))
+
+
+def test_too_few_points(tmp_path, good_rows):
+    with pytest.raises(InputError, match=r"at least 8 points \(got 5\)"):
+        read_track_csv(write(tmp_path, rows_text(good_rows[:5])))
+
+
+def test_empty_file(tmp_path):
+    with pytest.raises(InputError, match="no data rows"):
+        read_track_csv(write(tmp_path, "# x_m,y_m,w_tr_right_m,w_tr_left_m\n"))
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(InputError, match="no such file"):
+        read_track_csv(tmp_path / "nope.csv")
+
+
+def test_non_closed_line(tmp_path, good_rows):
+    with pytest.raises(InputError, match="not closed"):
+        read_track_csv(write(tmp_path, rows_text(good_rows[:40])))  # two thirds of a circle
+
+
+@pytest.mark.parametrize("n", [80, 81])  # through a shared vertex, and between vertices
+def test_self_intersecting_line(tmp_path, n):
+    phi = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    x, y = 100 * np.sin(phi), 50 * np.sin(2 * phi)  # a figure eight
+    w = np.full(n, 3.0)
+    with pytest.raises(InputError, match="intersects itself"):
+        read_track_csv(write(tmp_path, csv_text(x, y, w, w)))
+
+
+def test_bad_step():
+    with pytest.raises(InputError, match="step_m must be > 0"):
+        Track.from_points(*circle_points(50.0), name="c", step_m=0.0)

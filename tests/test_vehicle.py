@@ -1,0 +1,71 @@
+"""Vehicle TOML loading and validation: every bad field is named."""
+
+import tomllib
+
+import pytest
+
+from racebench.errors import InputError
+from racebench.vehicle import Vehicle, load_vehicle, vehicle_from_dict
+from tests.conftest import VEHICLES
+
+
+@pytest.mark.parametrize("name", ["f1", "roboracer", "tum-racecar"])
+def test_builtin_vehicles_load(name):
+    v = load_vehicle(VEHICLES / f"{name}.toml")
+    assert isinstance(v, Vehicle) and v.name == name
+    assert v.wheelbase_m > 0 and v.optimization_width_m >= v.width_m
+
+
+def test_reference_parameter_set_matches_tum_file():
+    v = load_vehicle(VEHICLES / "tum-racecar.toml")
+    assert (v.mass_kg, v.yaw_inertia_kgm2, v.power_max_w, v.optimization_width_m) == (1200, 1200, 230000, 3.4)
+    assert (v.tyre_front.B, v.tyre_front.C, v.tyre_front.E, v.tyre_front.eps) == (10.0, 2.5, 1.0, -0.1)
+
+
+def base() -> dict:
+    return tomllib.loads((VEHICLES / "f1.toml").read_text())
+
+
+@pytest.mark.parametrize(
+    "section, key, value, message",
+    [
+        ("chassis", "mass_kg", -800.0, r"field 'chassis.mass_kg' must be > 0 \(got -800.0\)"),
+        ("chassis", "mass_kg", "heavy", r"field 'chassis.mass_kg' must be a number \(got 'heavy'\)"),
+        ("powertrain", "brake_share_front", 1.4, r"'powertrain.brake_share_front' must be between 0 and 1"),
+        ("aero", "drag_coeff_kgpm", -0.1, r"'aero.drag_coeff_kgpm' must be ≥ 0"),
+        ("chassis", "width_m", True, r"'chassis.width_m' must be a number"),
+    ],
+)
+def test_bad_field_is_named(section, key, value, message):
+    data = base()
+    data[section][key] = value
+    with pytest.raises(InputError, match=message):
+        vehicle_from_dict(data, where="car.toml")
+
+
+def test_missing_and_unknown_fields():
+    data = base()
+    del data["steering"]["steer_max_rad"]
+    with pytest.raises(InputError, match=r"missing field 'steering.steer_max_rad'"):
+        vehicle_from_dict(data)
+    data = base()
+    data["chassis"]["mass_lb"] = 1700
+    with pytest.raises(InputError, match=r"unknown field 'chassis.mass_lb'"):
+        vehicle_from_dict(data)
+    data = base()
+    del data["tyres"]["rear"]["B"]
+    with pytest.raises(InputError, match=r"missing field 'tyres.rear.B'"):
+        vehicle_from_dict(data)
+    data = base()
+    del data["aero"]
+    with pytest.raises(InputError, match=r"missing table \[aero\]"):
+        vehicle_from_dict(data)
+
+
+def test_bad_files(tmp_path):
+    with pytest.raises(InputError, match="no such vehicle file"):
+        load_vehicle(tmp_path / "none.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = 'x'\n[chassis\nmass_kg = 3")
+    with pytest.raises(InputError, match=r"bad.toml: not valid TOML"):
+        load_vehicle(bad)
