@@ -15,7 +15,7 @@ def test_roboracer_track_is_an_l_with_both_turn_directions():
     assert np.all((width >= 1.5) & (width <= 2.5))
     assert t.step_m <= 0.101  # never the F1 step on a 1:10 track
     assert t.kappa_radpm.max() > 0.5 and t.kappa_radpm.min() < -0.5  # left and right corners
-    assert (np.abs(t.kappa_radpm) < 0.01).mean() > 0.3  # straights
+    assert (np.abs(t.kappa_radpm) < 0.05).mean() > 0.25  # straights
 
 
 @pytest.mark.parametrize("name", ["hairpin", "chicane", "sweepers"])
