@@ -28,7 +28,7 @@ class BenchGroup(click.Group):
         try:
             return super().invoke(ctx)
         except RacebenchError as exc:
-            Console(stderr=True).print(f"[bold red]error:[/] {exc}", highlight=False)
+            click.echo(click.style("error:", fg="red", bold=True) + f" {exc}", err=True)
             sys.exit(2)
 
 

@@ -1,0 +1,151 @@
+"""The runner: cross product, skip rules, failures recorded, resume after a crash."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from racebench import SolverResult, hookimpl
+from racebench.errors import InputError
+from racebench.harness.plugins import load_registry
+from racebench.harness.results import ResultStore
+from racebench.harness.runner import RunSpec, TrackResolver, plan_runs, run_plan
+
+
+class Flaky:
+    """A test solver: fails on one track, returns a failed status on another, counts calls."""
+
+    name = "flaky"
+    description = "test solver"
+
+    def __init__(self):
+        self.calls = []
+        self.interrupt_after = None
+
+    def skip_reason(self, track, vehicle, initializer):
+        return "declines the chicane" if track.name == "builtin:chicane" else None
+
+    def solve(self, seed, vehicle, options):
+        self.calls.append(seed.track.name)
+        if self.interrupt_after is not None and len(self.calls) > self.interrupt_after:
+            raise KeyboardInterrupt
+        if seed.track.name == "builtin:hairpin":
+            raise RuntimeError("boom")
+        if seed.track.name == "builtin:sweepers":
+            return SolverResult(raceline=None, status="failed", solver_status="Infeasible", message="no way")
+        from racebench.plugins.solvers.qss import solve_qss
+
+        return SolverResult(raceline=solve_qss(seed, vehicle), iterations=3, timings_s={"build": 0.1},
+                            metrics={"answer": 42.0}, history=[{"iteration": 0, "objective": 1.0}])
+
+
+class FlakyPlugin:
+    def __init__(self):
+        self.solver = Flaky()
+
+    @hookimpl
+    def racebench_solvers(self):
+        return [self.solver]
+
+
+@pytest.fixture
+def setup():
+    plugin = FlakyPlugin()
+    reg = load_registry(extra_plugins={"flaky": plugin})
+    return reg, TrackResolver(reg), plugin.solver
+
+
+BUILTINS = "builtin:roboracer-l,builtin:hairpin,builtin:chicane,builtin:sweepers"
+
+
+def test_plan_is_the_cross_product(setup):
+    reg, resolver, _ = setup
+    plan = plan_runs(reg, resolver, tracks=BUILTINS, initializers="cl,gt", solvers="qss,flaky", repetitions=2)
+    assert len(plan.specs) == 4 * 2 * 2 * 2
+    assert len({s.key for s in plan.specs}) == len(plan.specs)
+    same = RunSpec("builtin:hairpin", "auto", "cl", "qss")
+    assert same.key == RunSpec("builtin:hairpin", "auto", "cl", "qss").key
+    assert same.key != RunSpec("builtin:hairpin", "auto", "cl", "qss", options=(("seed", "full"),)).key
+
+
+def test_bad_names_fail_before_running(setup):
+    reg, resolver, _ = setup
+    with pytest.raises(InputError, match="unknown track 'Atlantis'"):
+        plan_runs(reg, resolver, tracks="Atlantis", initializers="cl", solvers="qss")
+    with pytest.raises(InputError, match="unknown solver 'ipopt-magic'"):
+        plan_runs(reg, resolver, tracks="builtin:hairpin", initializers="cl", solvers="ipopt-magic")
+
+
+def test_bare_and_path_track_names(setup, shared_data):
+    reg, resolver, _ = setup
+    assert resolver.canonical("hairpin") == "builtin:hairpin"
+    assert resolver.canonical("Monza") == "tum:Monza"
+    path = str(shared_data / "tracks/tum-racetrack-database/tracks/Spa.csv")
+    assert resolver.canonical(path) == f"csv:{path}"
+
+
+def test_every_outcome_is_recorded_and_the_run_goes_on(setup, tmp_path):
+    reg, resolver, solver = setup
+    plan = plan_runs(reg, resolver, tracks=BUILTINS, initializers="cl,gt", solvers="flaky")
+    store = ResultStore(tmp_path / "r")
+    rows = run_plan(plan, reg, store, run_name="r", resolver=resolver)
+    by = {(r["track"], r["initializer"]): r for r in rows}
+    assert by[("builtin:roboracer-l", "cl")]["status"] == "ok"
+    assert by[("builtin:roboracer-l", "cl")]["vehicle"] == "roboracer"  # auto → the track's vehicle
+    assert by[("builtin:hairpin", "cl")]["status"] == "failed"
+    assert "RuntimeError: boom" in by[("builtin:hairpin", "cl")]["message"]
+    assert by[("builtin:sweepers", "cl")]["solver_status"] == "Infeasible"
+    assert by[("builtin:chicane", "cl")]["status"] == "skipped"
+    assert by[("builtin:chicane", "cl")]["message"] == "declines the chicane"
+    assert "no expert line" in by[("builtin:hairpin", "gt")]["message"]
+    table = pd.read_parquet(store.table_path)
+    assert len(table) == 8
+    ok = table[table.status == "ok"].iloc[0]
+    assert ok.iterations == 3 and ok.metric_answer == 42.0 and ok.time_build_s == 0.1
+    assert ok.lap_time_s > 0 and ok.total_time_s >= ok.solve_time_s
+    for col in ("code_version", "machine", "cpu", "version_numpy", "version_casadi", "timestamp"):
+        assert ok[col], col
+    line = store.line(ok.run_key)
+    assert {"s_m", "x_m", "y_m", "d_m", "vx_mps"} <= set(line.columns)
+    assert (tmp_path / "r" / "history" / f"{ok.run_key}.parquet").is_file()
+
+
+def test_too_narrow_track_is_skipped_with_the_place(setup, tmp_path):
+    reg, resolver, _ = setup
+    plan = plan_runs(reg, resolver, tracks="builtin:roboracer-l", initializers="cl", solvers="qss", vehicles="f1")
+    (row,) = run_plan(plan, reg, ResultStore(tmp_path / "n"), run_name="n", resolver=resolver)
+    assert row["status"] == "skipped" and "too narrow" in row["message"] and "s = " in row["message"]
+
+
+def test_interrupt_keeps_finished_runs_and_resume_skips_them(setup, tmp_path):
+    reg, resolver, solver = setup
+    plan = plan_runs(reg, resolver, tracks="builtin:roboracer-l", initializers="cl", solvers="flaky",
+                     repetitions=4)
+    store = ResultStore(tmp_path / "c")
+    solver.interrupt_after = 2
+    with pytest.raises(KeyboardInterrupt):
+        run_plan(plan, reg, store, run_name="c", resolver=resolver)
+    assert len(store.rows()) == 2 and len(pd.read_parquet(store.table_path)) == 2
+    before = {p.name: p.read_bytes() for p in (tmp_path / "c" / "runs").iterdir()}
+    assert not list((tmp_path / "c").rglob("*.tmp"))
+    solver.interrupt_after = None
+    solver.calls.clear()
+    rows = run_plan(plan, reg, store, run_name="c", resume=True, resolver=resolver)
+    assert [r["status"] for r in rows] == ["resumed", "resumed", "ok", "ok"]
+    assert len(solver.calls) == 2
+    for name, data in before.items():  # finished rows are never rewritten
+        assert (tmp_path / "c" / "runs" / name).read_bytes() == data
+    assert len(pd.read_parquet(store.table_path)) == 4
+
+
+def test_damaged_row_file_is_ignored_not_fatal(setup, tmp_path):
+    reg, resolver, _ = setup
+    store = ResultStore(tmp_path / "d")
+    (tmp_path / "d" / "runs").mkdir(parents=True)
+    (tmp_path / "d" / "runs" / "junk.json").write_text("{not json")
+    plan = plan_runs(reg, resolver, tracks="builtin:hairpin", initializers="cl", solvers="qss")
+    (row,) = run_plan(plan, reg, store, run_name="d", resolver=resolver)
+    assert row["status"] == "ok" and [r["run_key"] for r in store.rows()] == [row["run_key"]]
+    assert (tmp_path / "d" / "runs" / "junk.json").read_text() == "{not json"
+    assert json.loads(store.run_path(row["run_key"]).read_text())["lap_time_s"] == row["lap_time_s"]
