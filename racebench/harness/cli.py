@@ -171,6 +171,79 @@ def summary_table(rows: list[dict]) -> Table:
     return table
 
 
+# ---------------------------------------------------------------------------- report
+@main.command()
+@click.argument("run_dir", required=False, type=click.Path(file_okay=False, path_type=Path))
+@click.option("--baseline", default="cl", show_default=True, help="Initializer the others are compared with.")
+@click.option("--plots/--no-plots", default=True, show_default=True, help="Write speed and convergence PNGs.")
+def report(run_dir, baseline, plots):
+    """Statistics of a run: mean ± std per seed and solver, paired tests against the baseline seed.
+
+    RUN_DIR defaults to the latest run under results/. PNGs go into RUN_DIR/plots/.
+    """
+    import pandas as pd
+
+    from racebench.harness.stats import paired_tests, summarize
+
+    run_dir = run_dir or (Path("results") / (_latest_run(Path("results")) or ""))
+    store = ResultStore(run_dir)
+    frame = pd.DataFrame(store.rows())
+    if frame.empty:
+        raise RacebenchError(f"{run_dir}: no runs recorded")
+    summary = summarize(frame)
+    table = Table(title=f"{run_dir}: mean ± std over ok runs", title_justify="left")
+    for col in ["solver", "vehicle", "init", "ok", "failed", "skipped", "iterations", "solve [s]", "lap [s]"]:
+        table.add_column(col, no_wrap=True)
+    for _, r in summary.iterrows():
+        def pm(metric, fmt):
+            m, s = r.get(f"{metric}_mean"), r.get(f"{metric}_std")
+            return "" if m is None or m != m else f"{m:{fmt}} ± {0 if s != s else s:{fmt}}"
+        table.add_row(r.solver, r.vehicle, r.initializer, *(str(int(r.get(k, 0) or 0)) for k in ("ok", "failed", "skipped")),
+                      pm("iterations", ".1f"), pm("solve_time_s", ".3f"), pm("lap_time_s", ".3f"))
+    console.print(table)
+    for metric in ("iterations", "solve_time_s", "lap_time_s"):
+        tests = paired_tests(frame, metric, baseline)
+        if tests.empty:
+            continue
+        t = Table(title=f"{metric}: paired against '{baseline}' (one pair per track)", title_justify="left")
+        for col in ["solver", "init", "pairs", baseline, "init mean", "change", "p (Wilcoxon)", "p (t-test)"]:
+            t.add_column(col, no_wrap=True)
+        for _, r in tests.iterrows():
+            t.add_row(r.solver, r.initializer, str(r.pairs), f"{r.mean_baseline:.4g}", f"{r['mean']:.4g}",
+                      f"{100 * r.rel_change:+.1f} %", _fmt(r.p_wilcoxon, ".3g"), _fmt(r.p_ttest, ".3g"))
+        console.print(t)
+    if plots:
+        written = write_run_plots(store, frame)
+        console.print(f"{len(written)} plots → {run_dir / 'plots'}")
+
+
+def write_run_plots(store: ResultStore, frame) -> list[Path]:
+    """Per track and solver: speed profiles of every seed, and IPOPT convergence where recorded."""
+    import pandas as pd
+
+    from racebench.harness.plots import plot_convergence, plot_speed_profiles
+
+    out = []
+    ok = frame[(frame.status == "ok")]
+    for (track, solver, vehicle), block in ok.groupby(["track", "solver", "vehicle"]):
+        stem = f"{track}-{solver}-{vehicle}".replace(":", "-").replace("/", "_")
+        profiles, histories = {}, {}
+        for _, r in block.drop_duplicates("initializer").iterrows():
+            line = store.line(r.run_key)
+            if "vx_mps" in line:
+                profiles[f"{r.initializer} ({r.lap_time_s:.3f} s)"] = (line.s_m, line.vx_mps)
+            hist = r.get("history_file")
+            if isinstance(hist, str):
+                histories[r.initializer] = pd.read_parquet(store.root / hist)
+        if profiles:
+            out.append(plot_speed_profiles(profiles, store.root / "plots" / f"speed-{stem}.png",
+                                           title=f"{track} · {solver} · {vehicle}"))
+        if histories:
+            out.append(plot_convergence(histories, store.root / "plots" / f"convergence-{stem}.png",
+                                        title=f"{track} · {solver} · {vehicle}"))
+    return out
+
+
 # ---------------------------------------------------------------------------- show
 @main.group()
 def show():

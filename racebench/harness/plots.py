@@ -53,6 +53,7 @@ def plot_speed_profiles(profiles: dict[str, tuple[np.ndarray, np.ndarray]], path
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
@@ -76,6 +77,7 @@ def plot_convergence(histories: dict[str, "object"], path: Path | str, title: st
     axes[0].legend(fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path

@@ -75,3 +75,15 @@ def test_tracks_fetch_from_local_archive(shared_data, tmp_path):
     res = bench("tracks", "fetch", "tum", "--source", str(archive), "--dest", str(tmp_path / "db"))
     assert res.exit_code == 0 and "1 tracks" in res.output
     assert (tmp_path / "db" / "tracks" / "Monza.csv").is_file()
+
+
+def test_report_prints_statistics_and_writes_plots(tmp_path):
+    res = bench("run", "--init", "cl,shortest", "--track", "builtin:hairpin,builtin:chicane,builtin:sweepers",
+                "--out", str(tmp_path), "--name", "rep")
+    assert res.exit_code == 0, res.output
+    rep = bench("report", str(tmp_path / "rep"))
+    assert rep.exit_code == 0, rep.output
+    assert "mean ± std" in rep.output and "paired against 'cl'" in rep.output
+    pngs = sorted(p.name for p in (tmp_path / "rep" / "plots").glob("*.png"))
+    assert pngs == ["speed-builtin-chicane-qss-f1.png", "speed-builtin-hairpin-qss-f1.png",
+                    "speed-builtin-sweepers-qss-f1.png"]
