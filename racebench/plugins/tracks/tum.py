@@ -12,7 +12,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from racebench import hookimpl
 from racebench.data import find_data
@@ -26,23 +25,15 @@ def database_dir() -> Path | None:
     return find_data(DB_RELATIVE)
 
 
-def line_offsets(track: Track, x_m, y_m) -> np.ndarray:
-    """A closed line given by points, as d(s) on the track's grid (periodic cubic spline)."""
-    s, d = track.to_frenet(x_m, y_m)
-    order = np.argsort(s)
-    s, d = s[order], d[order]
-    keep = np.diff(s, append=s[0] + track.length_m) > 1e-6
-    s, d = s[keep], d[keep]
-    spline = CubicSpline(np.append(s, s[0] + track.length_m), np.append(d, d[0]), bc_type="periodic")
-    return spline(np.where(track.s_m < s[0], track.s_m + track.length_m, track.s_m))
-
-
 class TumTracks:
     namespace = "tum"
 
     def names(self) -> list[str]:
         root = database_dir()
         return sorted(p.stem for p in (root / "tracks").glob("*.csv")) if root else []
+
+    def describe(self, name: str) -> str:
+        return "TUM racetrack database (vehicle: f1)"
 
     def load(self, name: str, step_m: float) -> Track:
         root = database_dir()
@@ -58,7 +49,7 @@ class TumTracks:
         raceline = root / "racelines" / f"{name}.csv"
         if raceline.is_file():
             xy = read_numeric_csv(raceline, n_cols=2)
-            track.lines["tum-raceline"] = line_offsets(track, xy[:, 0], xy[:, 1])
+            track.lines["tum-raceline"] = track.offsets_of_line(xy[:, 0], xy[:, 1])
         expert = _expert_line(track, name)
         if expert is not None:
             track.lines["gt"] = expert
@@ -77,3 +68,55 @@ def _expert_line(track: Track, name: str) -> np.ndarray | None:
 @hookimpl
 def racebench_track_providers():
     return [TumTracks()]
+
+
+TUM_ARCHIVE_URL = "https://github.com/TUMFTM/racetrack-database/archive/refs/heads/master.zip"
+
+
+def fetch_database(source: str = TUM_ARCHIVE_URL, dest: Path | None = None) -> Path:
+    """Download (or copy) the database archive and unpack tracks/, racelines/ and LICENSE.
+
+    ``source`` is a URL or a local path to the GitHub zip archive. Returns the database folder.
+    """
+    import io
+    import shutil
+    import urllib.request
+    import zipfile
+
+    from racebench.data import cache_dir
+
+    dest = Path(dest) if dest else cache_dir() / DB_RELATIVE
+    try:
+        if Path(source).is_file():
+            data = Path(source).read_bytes()
+        else:
+            with urllib.request.urlopen(source, timeout=60) as resp:
+                data = resp.read()
+        archive = zipfile.ZipFile(io.BytesIO(data))
+    except (OSError, zipfile.BadZipFile) as exc:
+        raise InputError(f"cannot fetch the TUM racetrack database from {source}: {exc}") from None
+    members = [m for m in archive.namelist() if not m.endswith("/")]
+    wanted = [m for m in members if _db_relpath(m) is not None]
+    if not any(_db_relpath(m).startswith("tracks/") for m in wanted):
+        raise InputError(f"{source}: no tracks/*.csv inside; is it the racetrack-database archive?")
+    tmp = dest.with_name(dest.name + ".partial")
+    shutil.rmtree(tmp, ignore_errors=True)
+    for m in wanted:
+        target = tmp / _db_relpath(m)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(archive.read(m))
+    shutil.rmtree(dest, ignore_errors=True)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp.rename(dest)
+    return dest
+
+
+def _db_relpath(member: str) -> str | None:
+    """'racetrack-database-master/tracks/Monza.csv' → 'tracks/Monza.csv' (others: None)."""
+    parts = member.split("/")
+    for i, part in enumerate(parts):
+        if part in ("tracks", "racelines") and member.endswith(".csv") and len(parts) == i + 2:
+            return f"{part}/{parts[-1]}"
+    if parts[-1] == "LICENSE" and len(parts) <= 2:
+        return "LICENSE"
+    return None
