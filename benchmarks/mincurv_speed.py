@@ -1,7 +1,7 @@
 """Minimum-curvature line on every TUM track: wall time, growth with N, and quality vs TUM's line.
 
     RACEBENCH_DATA=../shared/data python benchmarks/mincurv_speed.py [--write docs/mincurv.md]
-        [--tracks Spielberg,Monza] [--step 2.0] [--plot docs/mincurv_spielberg.png]
+        [--tracks Spielberg,Monza] [--step 2.0] [--plot docs/mincurv_spielberg.png --plot-track Spielberg]
 
 Per track (f1 vehicle, its 2.5 m optimization width, the ``mc`` initializer's defaults):
 - ``mc`` generation time through the plugin, cold (first solve of this N: builds the Clarabel
@@ -90,12 +90,14 @@ def track_row(reg, name: str, step: float, veh) -> dict:
     tum_kappa = mc.line_curvature(track, d_tum)
     tum_raw = read_numeric_csv(database_dir() / "racelines" / f"{name}.csv", n_cols=2)
     ours_xy = Raceline(track, same.d_m).xy
-    # TUM's line crosses the reference's centre-of-curvature zone: its d(s) on our grid is unreliable
+    # TUM's line goes where ours may not: 1 − d·κ_ref < min_spacing_ratio (mincurv.frame_bounds)
     frame = bool(np.any(1.0 - d_tum * track.kappa_radpm < mc.DEFAULT_MIN_SPACING_RATIO))
     return {
         "track": name, "n": track.n_points, "t_cold": t_cold, "t_warm": t_warm,
         "iters": res.iterations, "converged": res.converged, "t_qp": res.timings_s["qp"],
         "qp_per_iter": res.timings_s["qp"] / res.iterations,
+        "ipm_per_qp": sum(h["qp_iterations"] for h in res.history) / res.iterations,
+        "t_per_ipm": res.timings_s["qp"] / sum(h["qp_iterations"] for h in res.history),
         "t_cvx_cold": t_cvx_cold, "t_cvx_warm": t_cvx_warm,
         "cvx_diff": float(np.max(np.abs(cvx.d_m - res.d_m))),
         "lap_mc": lap["mc"], "lap_tum": lap["tum"], "lap_cl": lap["cl"],
@@ -114,8 +116,10 @@ def scaling(reg, name: str, steps, veh) -> list[dict]:
         mc._CACHE.clear()
         res, t_cold = timed(mc.min_curvature, track, veh.optimization_width_m)
         _, t_warm = timed(mc.min_curvature, track, veh.optimization_width_m)
+        ipm = sum(h["qp_iterations"] for h in res.history)
         rows.append({"step": step, "n": track.n_points, "t_cold": t_cold, "t_warm": t_warm,
-                     "iters": res.iterations, "qp_per_iter": res.timings_s["qp"] / res.iterations})
+                     "iters": res.iterations, "qp_per_iter": res.timings_s["qp"] / res.iterations,
+                     "ipm_per_qp": ipm / res.iterations, "t_per_ipm": res.timings_s["qp"] / ipm})
     return rows
 
 
@@ -137,6 +141,7 @@ def render(rows, scale, scale_track, step, load_before, load_after) -> str:
     cold = np.array([r["t_cold"] for r in rows])
     warm = np.array([r["t_warm"] for r in rows])
     per_qp = np.array([r["qp_per_iter"] for r in rows])
+    per_ipm = np.array([r["t_per_ipm"] for r in rows])
     cvx_w = np.array([r["t_cvx_warm"] for r in rows])
     out = [
         f"Machine: {machine()}. Load average (1 min) {load_before:.2f} before, {load_after:.2f} after "
@@ -151,26 +156,33 @@ def render(rows, scale, scale_track, step, load_before, load_after) -> str:
         f"max |Δd| between the two {max(r['cvx_diff'] for r in rows):.1e} m.",
         "",
         f"**Growth with N:** over the tracks, time ∝ N^{fit_exponent(n, warm):.2f} (warm total, which "
-        f"also depends on the iteration count) and time per QP ∝ N^{fit_exponent(n, per_qp):.2f}; "
-        f"{scale_track} resampled: time per QP ∝ N^{fit_exponent([r['n'] for r in scale], [r['qp_per_iter'] for r in scale]):.2f}, "
-        f"total ∝ N^{fit_exponent([r['n'] for r in scale], [r['t_warm'] for r in scale]):.2f}.",
+        f"also depends on the IQP iteration count), time per QP ∝ N^{fit_exponent(n, per_qp):.2f}, time per "
+        f"Clarabel iteration ∝ N^{fit_exponent(n, per_ipm):.2f}; {scale_track} resampled: time per QP ∝ "
+        f"N^{fit_exponent([r['n'] for r in scale], [r['qp_per_iter'] for r in scale]):.2f}, per Clarabel iteration ∝ "
+        f"N^{fit_exponent([r['n'] for r in scale], [r['t_per_ipm'] for r in scale]):.2f}, total ∝ "
+        f"N^{fit_exponent([r['n'] for r in scale], [r['t_warm'] for r in scale]):.2f}.",
         "",
-        "| track | N | cold s | warm s | IQP it | QP s/it | cvxpy warm s | lap MC s | lap TUM s | lap CL s |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "cold: first solve of this N (builds the Clarabel solver); warm: the same again (solver reused). "
+        "QP s: mean Clarabel time per QP; ipm: Clarabel iterations per QP. Laps: QSS (f1) on the MC line, "
+        "on TUM's line and on the centre line.",
+        "",
+        "| track | N | cold s | warm s | IQP it | QP s | ipm | cvxpy warm s | lap MC s | lap TUM s | lap CL s |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         out.append(f"| {r['track']} | {r['n']} | {r['t_cold']:.3f} | {r['t_warm']:.3f} | {r['iters']}"
-                   f"{'' if r['converged'] else '*'} | {r['qp_per_iter']:.4f} | {r['t_cvx_warm']:.3f} | "
+                   f"{'' if r['converged'] else '*'} | {r['qp_per_iter']:.4f} | {r['ipm_per_qp']:.0f} | {r['t_cvx_warm']:.3f} | "
                    f"{r['lap_mc']:.2f} | {r['lap_tum']:.2f} | {r['lap_cl']:.2f} |")
     out += [
         "",
         f"Scaling on {scale_track} (one track resampled):",
         "",
-        "| step m | N | cold s | warm s | IQP it | QP s/it |",
-        "|---:|---:|---:|---:|---:|---:|",
+        "| step m | N | cold s | warm s | IQP it | QP s | ipm | s per ipm it |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in scale:
-        out.append(f"| {r['step']} | {r['n']} | {r['t_cold']:.3f} | {r['t_warm']:.3f} | {r['iters']} | {r['qp_per_iter']:.4f} |")
+        out.append(f"| {r['step']} | {r['n']} | {r['t_cold']:.3f} | {r['t_warm']:.3f} | {r['iters']} | "
+                   f"{r['qp_per_iter']:.4f} | {r['ipm_per_qp']:.0f} | {r['t_per_ipm']:.2e} |")
     better = sum(r["ks_ours"] <= r["ks_tum"] for r in rows)
     better_i = sum(r["ik_ours"] <= r["ik_tum"] for r in rows)
     regular = [r for r in rows if not r["frame"]]
@@ -179,12 +191,14 @@ def render(rows, scale, scale_track, step, load_before, load_after) -> str:
         "Quality inside TUM's own limits (clearance c = the smallest distance TUM's line keeps to a "
         "border on our grid; negative: it leaves our track somewhere). Σκ²: on the track grid, both "
         "lines' curvature from the same chord-length spline. ∫κ²ds: each line from its own points "
-        "(ours: our grid points, TUM: its CSV), independent of the grid. † TUM's line enters the zone "
-        "where the reference line's normals cross (1 − d·κ_ref < 0.5): its d(s) on our grid has kinks, "
-        "so its on-grid Σκ² and RMSE of d are not meaningful there; use ∫κ²ds and the distance.",
+        "(ours: our grid points, TUM: its CSV), independent of the grid. † TUM's line goes where ours "
+        "may not: closer to the reference line's centre of curvature than 1 − d·κ_ref = 0.5 "
+        "(`min_spacing_ratio`, see below), so ours has less room there than TUM's.",
         "",
         f"Σκ² ours ≤ TUM's on {better}/{len(rows)} tracks; ∫κ²ds ours ≤ TUM's on {better_i}/{len(rows)}; "
-        f"on the {len(regular)} tracks without †: mean RMSE of d {np.mean([r['rmse_d'] for r in regular]):.2f} m.",
+        f"RMSE of d: mean {np.mean([r['rmse_d'] for r in rows]):.2f} m, median "
+        f"{np.median([r['rmse_d'] for r in rows]):.2f} m; on the {len(regular)} tracks without †: mean "
+        f"{np.mean([r['rmse_d'] for r in regular]):.2f} m.",
         "",
         "| track | c m | IQP it | Σκ² ours | Σκ² TUM | ∫κ²ds ours | ∫κ²ds TUM | RMSE d m | RMS dist m |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
@@ -203,7 +217,9 @@ def main() -> None:
     ap.add_argument("--scale-track", default="Spa")
     ap.add_argument("--scale-steps", default="4,2,1,0.5")
     ap.add_argument("--write", type=Path, help="replace the benchmark block in this markdown file")
-    ap.add_argument("--plot", type=Path, help="PNG of the first track with the MC and TUM lines")
+    ap.add_argument("--plot", type=Path, help="PNG of --plot-track with the MC and TUM lines")
+    ap.add_argument("--plot-track", default="Spielberg")
+    ap.add_argument("--plot-zoom", default="1250,1600", help="s0,s1 [m] drawn enlarged too ('' for none)")
     args = ap.parse_args()
     reg = load_registry()
     veh = reg.vehicle("f1")
@@ -229,10 +245,11 @@ def main() -> None:
     if args.plot:
         from racebench.lineplot import plot_lines
 
-        track = reg.track_providers["tum"].load(names[0], args.step)
+        track = reg.track_providers["tum"].load(args.plot_track, args.step)
         d_mc = reg.initializers["mc"].generate(track, veh).d_m
         plot_lines(track, {"mc (ours)": d_mc, "tum-raceline": track.lines["tum-raceline"]}, args.plot,
-                   title=f"{names[0]}: minimum-curvature line (f1, 2.5 m) and TUM's published line")
+                   title=f"{args.plot_track}: minimum-curvature line (f1, 2.5 m) and TUM's published line",
+                   zoom_s_m=tuple(float(v) for v in args.plot_zoom.split(",")) if args.plot_zoom else None)
         console.print(f"wrote {args.plot}")
 
 

@@ -9,7 +9,10 @@ Options (``--option key=value``): ``width_m`` (default: the vehicle's optimizati
 ``margin_m`` (0), ``weighted`` (false: Σκ²; true: Σκ²·segment length), ``iterations`` (IQP
 cap, 20), ``tol_radpm`` (stop when max |Δκ| between iterations is below, 1e-3),
 ``backend`` (``clarabel``: Clarabel's API directly; ``cvxpy``: the same QP through cvxpy),
-``qp_max_iter`` (Clarabel's iteration limit per QP, 200).
+``qp_max_iter`` (Clarabel's iteration limit per QP, 200), ``min_spacing_ratio`` (0.5: the line
+keeps 1 − d·κ_ref ≥ this, see racebench.mincurv.frame_bounds). The runner hands every solver
+all options: ``mincurv.<key>`` addresses this one only (an unknown such key is an error);
+plain keys it does not know are left to the other solvers and named in the run's message.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from dataclasses import dataclass
 from racebench import hookimpl
 from racebench.errors import InputError
 from racebench.mincurv import (
-    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM, MinCurvResult, QpFailure, min_curvature,
+    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM, MinCurvResult, QpFailure, min_curvature,
 )
 from racebench.plugins.solvers.qss import solve_qss
 from racebench.raceline import Raceline
@@ -28,8 +31,7 @@ from racebench.track import Track
 from racebench.types import SolverResult
 from racebench.vehicle import Vehicle
 
-IGNORED_OPTIONS = {"seed"}
-"""Runner options that reach every solver; this one has no use for them."""
+PREFIX = "mincurv."
 
 
 @dataclass(frozen=True)
@@ -43,17 +45,24 @@ class MinCurvOptions:
     tol_radpm: float = DEFAULT_TOL_RADPM
     backend: str = "clarabel"
     qp_max_iter: int = DEFAULT_QP_MAX_ITER
+    min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO
 
     @classmethod
-    def parse(cls, options: dict[str, str], where: str = "mincurv") -> "MinCurvOptions":
+    def parse(cls, options: dict[str, str], where: str = "mincurv") -> tuple["MinCurvOptions", list[str]]:
+        """The options, and the keys left unused (the runner hands every solver all options).
+
+        ``mincurv.key`` addresses this solver only: an unknown one is an error.
+        """
         known = {"width_m": float, "margin_m": float, "weighted": _bool, "iterations": int,
-                 "tol_radpm": float, "backend": str, "qp_max_iter": int}
-        values = {}
-        for key, text in options.items():
-            if key in IGNORED_OPTIONS:
-                continue
+                 "tol_radpm": float, "backend": str, "qp_max_iter": int, "min_spacing_ratio": float}
+        values, unused = {}, []
+        for raw_key, text in options.items():
+            key = raw_key.removeprefix(PREFIX)
             if key not in known:
-                raise InputError(f"{where}: unknown option '{key}' (known: {', '.join(known)})")
+                if raw_key.startswith(PREFIX):
+                    raise InputError(f"{where}: unknown option '{raw_key}' (known: {', '.join(known)})")
+                unused.append(raw_key)
+                continue
             try:
                 values[key] = known[key](str(text).strip())
             except ValueError:
@@ -61,13 +70,14 @@ class MinCurvOptions:
         opts = cls(**values)
         if opts.backend not in BACKENDS:
             raise InputError(f"{where}: option backend={opts.backend!r} (known: {', '.join(BACKENDS)})")
-        return opts
+        return opts, unused
 
     def solve(self, track: Track, vehicle: Vehicle) -> MinCurvResult:
         width = vehicle.optimization_width_m if self.width_m is None else self.width_m
         return min_curvature(track, width, margin_m=self.margin_m, weighted=self.weighted,
                              max_iterations=self.iterations, tol_radpm=self.tol_radpm,
-                             backend=self.backend, qp_max_iter=self.qp_max_iter)
+                             backend=self.backend, qp_max_iter=self.qp_max_iter,
+                             min_spacing_ratio=self.min_spacing_ratio)
 
 
 def _bool(text: str) -> bool:
@@ -101,7 +111,7 @@ class MinCurvSolver:
         return None
 
     def solve(self, seed: Raceline, vehicle: Vehicle, options: dict[str, str]) -> SolverResult:
-        opts = MinCurvOptions.parse(options)
+        opts, unused = MinCurvOptions.parse(options)
         try:
             res = opts.solve(seed.track, vehicle)
         except QpFailure as exc:
@@ -109,9 +119,12 @@ class MinCurvSolver:
         t0 = time.perf_counter()
         line = solve_qss(Raceline(seed.track, res.d_m), vehicle)
         t_qss = time.perf_counter() - t0
-        message = "" if res.converged else (
+        notes = [] if res.converged else [
             f"IQP stopped at the cap of {res.iterations} iterations with a curvature change of "
-            f"{res.history[-1]['dkappa_max_radpm']:.2e} rad/m (tol {opts.tol_radpm:.0e})")
+            f"{res.history[-1]['dkappa_max_radpm']:.2e} rad/m (tol {opts.tol_radpm:.0e})"]
+        if [k for k in unused if k != "seed"]:
+            notes.append(f"options not used by mincurv: {', '.join(k for k in unused if k != 'seed')}")
+        message = "; ".join(notes)
         return SolverResult(
             raceline=line, solver_status=res.solver_status, message=message,
             iterations=res.iterations,

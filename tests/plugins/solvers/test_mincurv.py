@@ -66,10 +66,15 @@ def test_options_change_the_limits_and_backends_agree(registry, f1):
     assert np.allclose(a.d_m, b.d_m, atol=1e-5)
     weighted = solver.solve(seed, f1, {"weighted": "true", "iterations": "3", "tol_radpm": "1e-9"})
     assert weighted.iterations == 3 and weighted.message.startswith("IQP stopped at the cap of 3")
+    # options meant for other solvers are left alone and named; mincurv.<key> is ours
+    shared = solver.solve(seed, f1, {"max_iter": "500", "seed": "full", "mincurv.width_m": "6"})
+    assert shared.status == "ok" and shared.message == "options not used by mincurv: max_iter"
+    assert np.allclose(shared.raceline.d_m, wide_no_margin := solver.solve(seed, f1, {"width_m": "6"}).raceline.d_m)
+    assert np.max(np.abs(wide_no_margin)) <= 3.0 + 1e-9
 
 
 @pytest.mark.parametrize("options, match", [
-    ({"widht_m": "2"}, "unknown option 'widht_m'"),
+    ({"mincurv.widht_m": "2"}, "unknown option 'mincurv.widht_m'"),
     ({"weighted": "maybe"}, "weighted='maybe' is not true or false"),
     ({"iterations": "many"}, "iterations='many' is not a whole number"),
     ({"backend": "osqp"}, "backend='osqp'"),
