@@ -75,11 +75,12 @@ def track_row(reg, name: str, step: float, veh) -> dict:
     init, qss = reg.initializers["mc"], reg.solvers["qss"]
     mc._CACHE.clear()
     seed, t_cold = timed(init.generate, track, veh)
-    _, t_warm = timed(init.generate, track, veh)
+    t_warm = min(timed(init.generate, track, veh)[1] for _ in range(3))  # best of 3: load noise
     res = mc.min_curvature(track, veh.optimization_width_m)  # same solve, for its statistics
     mc._CACHE.clear()
     _, t_cvx_cold = timed(mc.min_curvature, track, veh.optimization_width_m, backend="cvxpy")
     cvx, t_cvx_warm = timed(mc.min_curvature, track, veh.optimization_width_m, backend="cvxpy")
+    t_cvx_warm = min(t_cvx_warm, timed(mc.min_curvature, track, veh.optimization_width_m, backend="cvxpy")[1])
     lap = {k: qss.solve(Raceline(track, d), veh, {}).raceline.lap_time_s
            for k, d in (("mc", seed.d_m), ("tum", track.lines["tum-raceline"]), ("cl", np.zeros(track.n_points)))}
 
@@ -115,7 +116,7 @@ def scaling(reg, name: str, steps, veh) -> list[dict]:
         track = base.resampled(step)
         mc._CACHE.clear()
         res, t_cold = timed(mc.min_curvature, track, veh.optimization_width_m)
-        _, t_warm = timed(mc.min_curvature, track, veh.optimization_width_m)
+        t_warm = min(timed(mc.min_curvature, track, veh.optimization_width_m)[1] for _ in range(2))
         ipm = sum(h["qp_iterations"] for h in res.history)
         rows.append({"step": step, "n": track.n_points, "t_cold": t_cold, "t_warm": t_warm,
                      "iters": res.iterations, "qp_per_iter": res.timings_s["qp"] / res.iterations,
@@ -143,6 +144,7 @@ def render(rows, scale, scale_track, step, load_before, load_after) -> str:
     per_qp = np.array([r["qp_per_iter"] for r in rows])
     per_ipm = np.array([r["t_per_ipm"] for r in rows])
     cvx_w = np.array([r["t_cvx_warm"] for r in rows])
+    cvx_c = np.array([r["t_cvx_cold"] for r in rows])
     out = [
         f"Machine: {machine()}. Load average (1 min) {load_before:.2f} before, {load_after:.2f} after "
         f"({'loaded: other jobs were running' if max(load_before, load_after) > 0.5 else 'idle'}). "
@@ -151,8 +153,9 @@ def render(rows, scale, scale_track, step, load_before, load_after) -> str:
         f"**`mc` generation time over {len(rows)} tracks:** cold mean {cold.mean():.3f} s, max "
         f"{cold.max():.3f} s; warm (solver reused) mean {warm.mean():.3f} s, max {warm.max():.3f} s. "
         f"IQP iterations mean {np.mean([r['iters'] for r in rows]):.1f}, max {max(r['iters'] for r in rows)}, "
-        f"all converged: {all(r['converged'] for r in rows)}. Same QPs through cvxpy (warm): mean "
-        f"{cvx_w.mean():.3f} s ({cvx_w.mean() / warm.mean():.1f}× the direct Clarabel API), "
+        f"all converged: {all(r['converged'] for r in rows)}. Same QPs through cvxpy: cold (compiles the "
+        f"DPP problem for this N) mean {cvx_c.mean():.3f} s ({cvx_c.mean() / cold.mean():.1f}× the direct "
+        f"Clarabel API), warm mean {cvx_w.mean():.3f} s ({cvx_w.mean() / warm.mean():.1f}×), "
         f"max |Δd| between the two {max(r['cvx_diff'] for r in rows):.1e} m.",
         "",
         f"**Growth with N:** over the tracks, time ∝ N^{fit_exponent(n, warm):.2f} (warm total, which "
@@ -162,7 +165,8 @@ def render(rows, scale, scale_track, step, load_before, load_after) -> str:
         f"N^{fit_exponent([r['n'] for r in scale], [r['t_per_ipm'] for r in scale]):.2f}, total ∝ "
         f"N^{fit_exponent([r['n'] for r in scale], [r['t_warm'] for r in scale]):.2f}.",
         "",
-        "cold: first solve of this N (builds the Clarabel solver); warm: the same again (solver reused). "
+        "cold: first solve of this N (builds the Clarabel solver); warm: the same again, solver reused "
+        "(best of 3; cvxpy: of 2). "
         "QP s: mean Clarabel time per QP; ipm: Clarabel iterations per QP. Laps: QSS (f1) on the MC line, "
         "on TUM's line and on the centre line.",
         "",

@@ -16,8 +16,9 @@ M^x, M^y as variables and T M − D N α = D c as sparse equality constraints:
     min  Σ w_i κ_i²   over z = (α, M^x, M^y)   (w_i = 1, or the segment length if weighted)
     s.t. T M^x − D diag(n_x) α = D c_x,   T M^y − D diag(n_y) α = D c_y,   lb ≤ α ≤ ub
 
-with lb = −w_right + w_veh/2 + margin and ub = w_left − w_veh/2 − margin. The KKT matrix is
-banded apart from the periodic corners, so one interior-point solve costs O(N).
+with lb = −w_right + w_veh/2 + margin and ub = w_left − w_veh/2 − margin, tightened where the
+reference line bends sharply so that 1 − α·κ_ref ≥ ρ (:func:`frame_bounds`). The KKT matrix is
+banded apart from the periodic corners, so one interior-point iteration costs O(N).
 
 The iterative variant (IQP) re-linearizes at the new line (new chord knots and first
 derivatives) until the largest change of the line's curvature between two iterations falls
@@ -46,8 +47,8 @@ DEFAULT_MAX_ITERATIONS = 20
 DEFAULT_TOL_RADPM = 1e-3
 DEFAULT_QP_MAX_ITER = 200  # Clarabel's own default
 DEFAULT_MIN_SPACING_RATIO = 0.5
-"""1 − α·κ_ref ≥ this: without it the IQP diverges on TUM tracks whose reference line bends
-tighter than the half-width (Norisring, Sakhir, Shanghai: see docs/mincurv.md)."""
+"""1 − α·κ_ref ≥ this: without it the IQP oscillates or diverges on TUM tracks whose reference
+line bends tighter than the half-width (Norisring: see docs/mincurv.md)."""
 _OK_STATUSES = {"Solved", "AlmostSolved"}
 _CVXPY_STATUS = {"optimal": "Solved", "optimal_inaccurate": "AlmostSolved"}
 
@@ -72,11 +73,6 @@ class Linearization:
     """∂κ/∂M^x with the first derivatives frozen: −y'/|p'|³."""
     qy: np.ndarray
     """∂κ/∂M^y with the first derivatives frozen: x'/|p'|³."""
-    dx: np.ndarray
-    """First derivatives x', y' and second derivatives M^x, M^y at the knots."""
-    dy: np.ndarray
-    mx: np.ndarray
-    my: np.ndarray
 
 
 @dataclass
@@ -118,8 +114,7 @@ def linearize(points_xy: np.ndarray) -> Linearization:
     speed3 = np.hypot(d1[:, 0], d1[:, 1]) ** 3
     qx, qy = -d1[:, 1] / speed3, d1[:, 0] / speed3
     kappa = qx * d2[:, 0] + qy * d2[:, 1]
-    return Linearization(h_m=np.diff(knots), kappa_radpm=kappa, qx=qx, qy=qy,
-                         dx=d1[:, 0], dy=d1[:, 1], mx=d2[:, 0], my=d2[:, 1])
+    return Linearization(h_m=np.diff(knots), kappa_radpm=kappa, qx=qx, qy=qy)
 
 
 def line_curvature(track: Track, d_m) -> np.ndarray:
@@ -245,9 +240,10 @@ class _Assembler:
     def data(self, values) -> np.ndarray:
         return np.bincount(self._inverse, weights=values, minlength=self._n)
 
-    def matrix(self, values) -> sp.csc_matrix:
+    def with_data(self, data: np.ndarray) -> sp.csc_matrix:
+        """The pattern with these (already summed) nonzeros."""
         m = self.pattern.copy()
-        m.data = self.data(values)
+        m.data = data
         return m
 
 
@@ -283,8 +279,7 @@ class _ClarabelQP:
         p_data = self._p.data(2.0 * np.concatenate([qd.px * qd.px, qd.px * qd.py, qd.py * qd.py]))
         b = np.concatenate([qd.rx, qd.ry, qd.ub, -qd.lb])
         if self.solver is None:
-            p, a = self._p.pattern.copy(), self._a.pattern.copy()
-            p.data, a.data = p_data, a_data
+            p, a = self._p.with_data(p_data), self._a.with_data(a_data)
             self.solver = clarabel.DefaultSolver(p, self.q, a, b, self.cones, _settings(self.qp_max_iter))
         else:
             self.solver.update(P=p_data, A=a_data, b=b)
@@ -298,8 +293,8 @@ CLARABEL_SETTINGS = {
     "verbose": False,
     "presolve_enable": False,  # these two allow in-place data updates
     "input_sparse_dropzeros": False,
-    # Iterative refinement halves the solve time here and changes Σκ² by < 1e-9 relative
-    # (benchmarks/mincurv_speed.py); termination still checks the unrefined residuals.
+    # Without iterative refinement a QP takes half the time at the 2 m step and Σκ² changes by
+    # ~1e-9 relative (docs/mincurv.md); termination still checks the true residuals.
     "iterative_refinement_enable": False,
 }
 
