@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from racebench import hookimpl
 from racebench.errors import InputError
 from racebench.mincurv import (
-    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM, MinCurvResult, QpFailure, min_curvature,
+    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER,
+    DEFAULT_TOL_RADPM, MinCurvResult, QpFailure, min_curvature,
 )
 from racebench.plugins.solvers.qss import solve_qss
 from racebench.raceline import Raceline
