@@ -197,7 +197,7 @@ def render(rows, scale, scale_track, step, load_before, load_after) -> str:
         "lines' curvature from the same chord-length spline. ∫κ²ds: each line from its own points "
         "(ours: our grid points, TUM: its CSV), independent of the grid. † TUM's line goes where ours "
         "may not: closer to the reference line's centre of curvature than 1 − d·κ_ref = 0.5 "
-        "(`min_spacing_ratio`, see below), so ours has less room there than TUM's.",
+        "(`min_spacing_ratio`, see Formulation), so ours has less room there than TUM's.",
         "",
         f"Σκ² ours ≤ TUM's on {better}/{len(rows)} tracks; ∫κ²ds ours ≤ TUM's on {better_i}/{len(rows)}; "
         f"RMSE of d: mean {np.mean([r['rmse_d'] for r in rows]):.2f} m, median "
