@@ -1,0 +1,143 @@
+"""``bench dataset``: build the expert-raceline dataset from telemetry and look at it.
+
+Attach to the main CLI with ``main.add_command(dataset)``; it also runs on its own as
+``python -m racebench.dataset``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+from rich.console import Console
+from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from racebench.data import dataset_dir
+from racebench.dataset.build import LOSS_CHOICES, BuildOptions, build_track, dataset_payload
+from racebench.dataset.cleaning import KEEP_MODES
+from racebench.dataset.files import read_dataset, write_dataset
+from racebench.dataset.quality import TABLE_COLUMNS, _fmt, markdown_table
+from racebench.dataset.registration import SCALE_MODES
+from racebench.dataset.selection import SelectionRules
+from racebench.dataset.sources import resolve_source, telemetry_sources
+from racebench.errors import RacebenchError
+
+console = Console()
+
+
+@click.group("dataset")
+def dataset():
+    """Build and inspect the Formula 1 expert-raceline dataset (the gt line of TUM tracks)."""
+
+
+@dataset.command("build")
+@click.option("--source", "source_spec", default="f1-race", show_default=True,
+              help="telemetry source NAME[:LOCATION] (f1-race, tracinginsights, fastf1, csv, plugins)")
+@click.option("--track", "tracks", multiple=True, default=("all",), show_default=True,
+              help="TUM track name(s), or 'all' for every track the source has")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="where to write the dataset files (default: $RACEBENCH_DATASET or the user cache)")
+@click.option("--driver", default=None, help="use this driver (default: best driver/stint by the rules)")
+@click.option("--session", default="Race", show_default=True, help="session name for multi-session sources")
+@click.option("--keep", type=click.Choice(KEEP_MODES), default="raw", show_default=True,
+              help="raw: raw position fixes only; all: also interpolated points")
+@click.option("--scale", type=click.Choice(SCALE_MODES), default="free", show_default=True)
+@click.option("--loss", type=click.Choice(LOSS_CHOICES), default="auto", show_default=True)
+@click.option("--max-laps", default=15, show_default=True, type=click.IntRange(1))
+@click.option("--pace-tolerance", default=0.01, show_default=True, type=click.FloatRange(0, 1),
+              help="largest relative deviation of a lap time from the stint's pace")
+@click.option("--margin", "margin_m", default=0.0, show_default=True, type=click.FloatRange(0),
+              help="clip the expert line this many metres inside the borders")
+@click.option("--step", "step_m", default=2.0, show_default=True, type=click.FloatRange(0.1))
+@click.option("--report", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="also write the quality table as Markdown to this file")
+def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, max_laps, pace_tolerance,
+              margin_m, step_m, report):
+    """Build dataset files (one per track) and print the quality table."""
+    from racebench.plugins.tracks.tum import TumTracks
+
+    try:
+        source, location = resolve_source(source_spec, telemetry_sources())
+        names = list(tracks)
+        if "all" in names:
+            names = source.tracks(location)
+            if not names:
+                raise RacebenchError(f"source {source.name} has no tracks at {location}")
+    except RacebenchError as exc:
+        raise click.ClickException(str(exc)) from None
+    options = BuildOptions(keep=keep, scale=scale, loss=loss, step_m=step_m, margin_m=margin_m,
+                           rules=SelectionRules(pace_tolerance=pace_tolerance, max_laps=max_laps),
+                           driver=driver, session=session)
+    out = out_dir or dataset_dir()
+    rows, failed = [], {}
+    tum = TumTracks()
+    with Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(),
+                  TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console) as bar:
+        task = bar.add_task("dataset", total=len(names))
+        for name in names:
+            def say(msg, name=name):
+                bar.update(task, description=f"{name}: {msg}")
+
+            try:
+                say("loading track and session")
+                track = tum.load(name, step_m)
+                ses = source.session(name, location, session=session, driver=driver)
+                result = build_track(ses, track, options, progress=say)
+                columns, meta, laps = dataset_payload(result, options)
+                path = write_dataset(name, columns, meta, laps, out)
+                rows.append(result.quality)
+                for w in result.warnings:
+                    bar.console.print(f"[yellow]{name}: {w}[/yellow]")
+                bar.console.print(f"{name}: {len(result.selection.laps)} laps of {result.selection.driver} → {path}")
+            except RacebenchError as exc:
+                failed[name] = str(exc)
+                bar.console.print(f"[red]{name}: {exc}[/red]")
+            bar.advance(task)
+    if rows:
+        Console(width=max(console.width, 150)).print(quality_table(rows))
+    if report and rows:
+        report.parent.mkdir(parents=True, exist_ok=True)
+        report.write_text(markdown_table(rows) + "\n")
+        console.print(f"quality table → {report}")
+    if failed:
+        raise click.ClickException(f"{len(failed)} of {len(names)} tracks failed: {', '.join(failed)}")
+
+
+def quality_table(rows: list[dict]) -> Table:
+    table = Table(title="expert-line quality (m)")
+    for _, head, _ in TABLE_COLUMNS:
+        table.add_column(head, justify="left" if head in ("track", "driver", "loss") else "right")
+    for r in rows:
+        table.add_row(*[_fmt(r.get(k), f) for k, _, f in TABLE_COLUMNS])
+    return table
+
+
+@dataset.command("show")
+@click.argument("track")
+@click.option("--dir", "data_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="dataset folder (default: $RACEBENCH_DATASET or the user cache)")
+@click.option("--out", "out_png", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="PNG to write (default: <dataset folder>/<TRACK>.png)")
+def show_cmd(track, data_dir, out_png):
+    """Plot a track, its registered laps and its expert line to PNG."""
+    from racebench.dataset.plot import plot_dataset
+
+    try:
+        ds = read_dataset(track, data_dir)
+        if ds is None:
+            where = data_dir or dataset_dir()
+            raise RacebenchError(f"no dataset for track '{track}' in {where}: run 'bench dataset build --track {track}'")
+        mc = None
+        try:
+            from racebench.plugins.tracks.tum import TumTracks
+
+            t = TumTracks().load(track, float(ds.meta.get("step_m", 2.0)))
+            if t.n_points == len(ds.columns["s_m"]):
+                mc = t.lines.get("tum-raceline")
+        except RacebenchError:
+            pass
+        path = plot_dataset(ds, out_png or (Path(data_dir or dataset_dir()) / f"{track}.png"), mc)
+    except RacebenchError as exc:
+        raise click.ClickException(str(exc)) from None
+    console.print(f"{track} → {path}")

@@ -1,0 +1,1 @@
+"""Built-in telemetry sources for the expert-raceline dataset (see racebench.dataset.sources)."""
