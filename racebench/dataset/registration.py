@@ -157,7 +157,7 @@ def register_corridor(ref: ReferenceLine, laps: dict[int, np.ndarray], start: Tr
     center = _path_centroid(laps)
     shift0 = start.apply(center[None, :])[0]
     x0 = np.array([start.theta_rad, shift0[0], shift0[1], 0.0])
-    reg_w = np.sqrt(1e-4 * len(pts))
+    reg_w = np.sqrt(REG_W * len(pts))
 
     def resid(v, p):
         out, _ = ref.outside(_unpack(v, start.scale, center).apply(p))
@@ -168,6 +168,7 @@ def register_corridor(ref: ReferenceLine, laps: dict[int, np.ndarray], start: Tr
     return evaluate(ref, laps, _unpack(v, start.scale, center), "corridor", trim_m)
 
 
+REG_W = 1e-6
 X_SCALE = np.array([1e-3, 1.0, 1.0, 1e-3])
 """Typical sizes of (θ [rad], shift x [m], shift y [m], log σ) for the least-squares solver."""
 

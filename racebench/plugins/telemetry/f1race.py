@@ -75,9 +75,23 @@ class F1RaceLaps:
         return Session(
             track=track, source=self.name, location=str(folder), season=meta.get("season"),
             event=str(meta.get("event", "")), session=str(meta.get("session", session)),
-            units_m=float(meta.get("units_m", 0.1)), timing=timing_frame(rows), load_lap=load_lap,
+            units_m=_units(meta, meta_path), timing=timing_frame(rows), load_lap=load_lap,
             notes=notes,
         )
+
+
+def _units(meta: dict, path: Path) -> float | None:
+    """Metres per position unit: meta ``units_m`` (null: unknown, estimated by registration), else 0.1."""
+    value = meta.get("units_m", 0.1)
+    if value is None:
+        return None
+    try:
+        units = float(value)
+    except (TypeError, ValueError):
+        units = -1.0
+    if not units > 0:
+        raise InputError(f"{path}: units_m must be a positive number of metres per unit (got {value!r})")
+    return units
 
 
 def _status(value) -> str | None:
