@@ -84,11 +84,11 @@ def markdown_table(rows: list[dict]) -> str:
             else:
                 cells.append("")
         lines.append("| " + " | ".join(cells) + " |")
-        study = {"rmse_cl_m": STUDY_TABLE_I["cl"]["rmse_m"], "mae_cl_m": STUDY_TABLE_I["cl"]["mae_m"],
-                 "rmse_mc_m": STUDY_TABLE_I["mc"]["rmse_m"], "mae_mc_m": STUDY_TABLE_I["mc"]["mae_m"]}
-        lines.append("| " + " | ".join("study Table I (17)" if k == "track" else
-                                       (f"{study[k][0]:.2f} ± {study[k][1]:.2f}" if k in study else "")
-                                       for k, _, _ in TABLE_COLUMNS) + " |")
+    study = {"rmse_cl_m": STUDY_TABLE_I["cl"]["rmse_m"], "mae_cl_m": STUDY_TABLE_I["cl"]["mae_m"],
+             "rmse_mc_m": STUDY_TABLE_I["mc"]["rmse_m"], "mae_mc_m": STUDY_TABLE_I["mc"]["mae_m"]}
+    lines.append("| " + " | ".join("study Table I (17)" if k == "track" else
+                                   (f"{study[k][0]:.2f} ± {study[k][1]:.2f}" if k in study else "")
+                                   for k, _, _ in TABLE_COLUMNS) + " |")
     return "\n".join(lines)
 
 

@@ -160,7 +160,7 @@ def _basic_rules(df: pd.DataFrame, rules: SelectionRules, reasons: list[list[str
         for col, label in (("pit_out", "pit out-lap"), ("pit_in", "pit in-lap")):
             if row[col] == "inferred":
                 r.append(f"{label} (inferred from the stint change)")
-            elif row[col] is True:
+            elif _true(row[col]):
                 r.append(label)
         status = row["track_status"]
         if status is not None and set(status) - {"1"}:
@@ -168,17 +168,25 @@ def _basic_rules(df: pd.DataFrame, rules: SelectionRules, reasons: list[list[str
             r.append(f"track status {status} ({names})")
         if row["compound"] is not None and row["compound"].upper() in WET_COMPOUNDS:
             r.append(f"wet compound {row['compound']}")
-        if row["rainfall"] is True:
+        if _true(row["rainfall"]):
             r.append("rain during the lap")
-        if row["accurate"] is False:
+        if _false(row["accurate"]):
             r.append("timing marked inaccurate")
-        if row["deleted"] is True:
+        if _true(row["deleted"]):
             r.append("lap time deleted")
         if has_times[i] and not np.isfinite(row["lap_time_s"]):
             r.append("no lap time recorded")
         for col, where in (("gap_ahead_s", "ahead"), ("gap_behind_s", "behind")):
             if np.isfinite(row[col]) and row[col] < rules.min_gap_s:
                 r.append(f"car {row[col]:.2f} s {where} at the line")
+
+
+def _true(value) -> bool:
+    return isinstance(value, (bool, np.bool_)) and bool(value)
+
+
+def _false(value) -> bool:
+    return isinstance(value, (bool, np.bool_)) and not bool(value)
 
 
 def _pace(df: pd.DataFrame, reasons: list[list[str]], rules: SelectionRules) -> tuple[np.ndarray, np.ndarray]:

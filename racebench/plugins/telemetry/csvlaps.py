@@ -54,11 +54,11 @@ class CsvLaps:
         units = meta.get("units_m")
 
         def load_lap(drv_: str, lap: int):
-            x, y, metres = read_xy_csv(laps[lap])
+            x, y, _ = read_xy_csv(laps[lap])
             return lap_positions(drv_, lap, x, y, str(laps[lap]))
 
         # Units: metres when the header says so, else meta.json's units_m, else metres.
-        _, _, metres = read_xy_csv(laps[min(laps)])
+        metres = _header_metres(laps[min(laps)])
         units_m = 1.0 if metres or units is None else float(units)
         notes = [] if meta else [f"{folder}: no meta.json, so no lap timing could be checked"]
         return Session(track=track, source=self.name, location=str(folder), season=meta.get("season"),
@@ -84,7 +84,7 @@ def read_xy_csv(path: Path) -> tuple[list[float], list[float], bool]:
                 ix, iy, metres = header.index(names[0]), header.index(names[1]), is_m
                 break
         else:
-            raise InputError(f"{path}: header has no x/y (or x_m/y_m) columns: {lines and header}")
+            raise InputError(f"{path}: header has no x/y (or x_m/y_m) columns: {','.join(header)}")
     xs, ys = [], []
     for lineno, line in lines:
         parts = [p.strip() for p in line.split(",")]
@@ -96,6 +96,18 @@ def read_xy_csv(path: Path) -> tuple[list[float], list[float], bool]:
         except ValueError:
             raise InputError(f"{path}: line {lineno}: not a number: {line!r}") from None
     return xs, ys, metres
+
+
+def _header_metres(path: Path) -> bool:
+    """Whether the first row of a lap CSV is a header naming x_m/y_m columns."""
+    try:
+        with path.open() as fh:
+            for line in fh:
+                if line.strip() and not line.startswith("#"):
+                    return "x_m" in [c.strip().lower() for c in line.split(",")]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot be read ({exc})") from None
+    return False
 
 
 def _is_number(text: str) -> bool:

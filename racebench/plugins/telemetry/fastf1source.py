@@ -106,7 +106,8 @@ def timing_from_fastf1(laps: pd.DataFrame, weather: pd.DataFrame | None = None) 
     df["gap_ahead_s"], df["gap_behind_s"] = gaps_at_line(df["driver"], end_s)
     if weather is not None and len(weather) and {"Time", "Rainfall"} <= set(weather.columns):
         start_s = _seconds(laps["LapStartTime"]) if "LapStartTime" in laps.columns else end_s - df["lap_time_s"].to_numpy()
-        df["rainfall"] = rain_during(start_s, end_s, _seconds(weather["Time"]), weather["Rainfall"].to_numpy(dtype=bool))
+        rain = rain_during(start_s, end_s, _seconds(weather["Time"]), weather["Rainfall"].to_numpy(dtype=bool))
+        df["rainfall"] = pd.Series(rain, index=df.index, dtype=object)
     return df
 
 
@@ -122,7 +123,7 @@ def rain_during(start_s, end_s, weather_t_s, rainfall) -> list[bool | None]:
             continue
         i0 = max(np.searchsorted(t, a, side="right") - 1, 0)
         i1 = np.searchsorted(t, b, side="right")
-        out.append(bool(wet_count[i1] - wet_count[i0] > 0) if i1 > i0 else None)
+        out.append(bool(wet_count[i1] - wet_count[i0] > 0) if i1 > i0 else None)  # Python bools
     return out
 
 
