@@ -8,7 +8,8 @@ generalized cross-validation) along the unwrapped arc length, evaluated on the t
 in the data longer than ``max_gap_m`` stay NaN. Laps far from the others are dropped, then every
 grid point averages the laps within 3 MAD of the median there; the spread is their standard
 deviation. Parts where the laps leave the reference layout (a
-changed chicane) are bridged and flagged; the mean is clipped to the corridor.
+changed chicane) are flagged; a corridor-constrained smoothing (:mod:`smoothing`) bridges them,
+damps sampling wiggles shorter than ~40 m and keeps the line inside the borders.
 """
 
 from __future__ import annotations
@@ -18,9 +19,10 @@ from dataclasses import dataclass, field
 import warnings
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator, make_smoothing_spline
+from scipy.interpolate import make_smoothing_spline
 from scipy.ndimage import maximum_filter1d, median_filter
 
+from racebench.dataset.smoothing import CUTOFF_M, smooth_in_corridor
 from racebench.errors import InputError
 from racebench.track import Track
 
@@ -49,8 +51,9 @@ class Average:
     """The robust mean over laps, before and after clipping to the corridor."""
 
     d_m: np.ndarray
+    """The expert line: smoothed, inside the corridor."""
     d_raw_m: np.ndarray
-    """Before clipping."""
+    """The robust mean before smoothing and clipping (NaN where no lap has data)."""
     spread_m: np.ndarray
     n_laps: np.ndarray
     """Laps used at each grid point."""
@@ -136,13 +139,14 @@ def _gap_ok(u_sorted: np.ndarray, query: np.ndarray, max_gap_m: float) -> np.nda
 
 
 def robust_average(track: Track, lines: list[LapLine], margin_m: float = 0.0,
-                   off_layout_m: float = OFF_LAYOUT_M) -> Average:
-    """Lap outliers out, per-point 3-MAD trimmed mean, bridge off-layout parts, clip to the corridor.
+                   off_layout_m: float = OFF_LAYOUT_M, cutoff_m: float = CUTOFF_M) -> Average:
+    """Lap outliers out, per-point 3-MAD trimmed mean, then smoothed inside the corridor.
 
     Where the mean lies more than ``off_layout_m`` beyond a border, the cars drove where the
     reference has no track (a layout change): those parts (widened by ``BRIDGE_PAD_M``) and
-    parts no lap covers are bridged by a monotone cubic (PCHIP) between the measured ends and
-    flagged in ``measured``.
+    parts no lap covers are flagged in ``measured`` and bridged by the smoothing
+    (:func:`racebench.dataset.smoothing.smooth_in_corridor`, waves shorter than ``cutoff_m``
+    damped), which also keeps the line inside the corridor.
     """
     if not lines:
         raise InputError(f"track {track.name}: no laps to average")
@@ -176,15 +180,9 @@ def robust_average(track: Track, lines: list[LapLine], margin_m: float = 0.0,
         raise InputError(f"track {track.name}: the laps fit the reference on only "
                          f"{measured.mean():.0%} of the lap (layout too different or no data)")
     raw = mean.copy()
-    if not measured.all():
-        s_ok, d_ok = track.s_m[measured], mean[measured]
-        L = track.length_m
-        s_ext = np.r_[s_ok - L, s_ok, s_ok + L]
-        bridge = PchipInterpolator(s_ext, np.r_[d_ok, d_ok, d_ok])
-        mean[~measured] = bridge(track.s_m[~measured])
-        spread[~measured] = np.nan
-    lo, hi = -track.w_right_m + margin_m, track.w_left_m - margin_m
+    spread[~measured] = np.nan
+    smooth = smooth_in_corridor(track, mean, measured.astype(float), cutoff_m=cutoff_m, margin_m=margin_m)
     outside = ((raw < -track.w_right_m) | (raw > track.w_left_m)) & measured
-    return Average(d_m=np.clip(mean, lo, hi), d_raw_m=raw, spread_m=spread, n_laps=n,
+    return Average(d_m=smooth, d_raw_m=raw, spread_m=spread, n_laps=n,
                    share_outside=float(outside.sum() / measured.sum()), rejected=rejected,
                    measured=measured)
