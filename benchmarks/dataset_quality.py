@@ -67,6 +67,9 @@ def main() -> None:
         "fixed σ = 0.1 m/unit": replace(base, scale="fixed"),
         "centre-line loss only": replace(base, loss="centerline"),
         "corridor loss only": replace(base, loss="corridor"),
+        "smoothing cutoff 10 m": replace(base, smooth_m=10.0),
+        "smoothing cutoff 80 m": replace(base, smooth_m=80.0),
+        "clip into the corridor (no displacement)": replace(base, displacement_m=0.0),
     }
     rows: dict[str, list[dict]] = {v: [] for v in variants}
     timings, laptimes, chord = [], [], []
@@ -79,7 +82,13 @@ def main() -> None:
             t0 = time.perf_counter()
             b = build_track(ses, track, opts)
             dt = time.perf_counter() - t0
-            rows[label].append(b.quality)
+            q = dict(b.quality)
+            q["qss_gt_s"] = solve_qss(Raceline(track, b.result.average.d_m), vehicle).lap_time_s
+            q["qss_mc_s"] = solve_qss(Raceline(track, np.clip(track.lines["tum-raceline"], -track.w_right_m,
+                                                              track.w_left_m)), vehicle).lap_time_s
+            q["smooth_change_m"] = float(np.sqrt(np.nanmean((b.result.average.d_m - b.result.average.d_raw_m)[
+                b.result.average.measured] ** 2)))
+            rows[label].append(q)
             if label.startswith("default"):
                 timings.append((name, dt))
                 cols, meta, laps = dataset_payload(b, opts)
@@ -87,14 +96,14 @@ def main() -> None:
                 gt = Raceline(track, load_expert_line(track, name, out))
                 mc = Raceline(track, np.clip(track.lines["tum-raceline"], -track.w_right_m, track.w_left_m))
                 laptimes.append((name, solve_qss(gt, vehicle).lap_time_s, solve_qss(mc, vehicle).lap_time_s,
-                                 b.quality["share_bridged"]))
+                                 b.quality["share_bridged"], q["smooth_change_m"]))
         print(f"{name}: done", flush=True)
 
     print("\n## Quality per track (default build)\n")
     print(markdown_table(rows[next(iter(variants))]))
     print("\n## Variants (mean over tracks)\n")
     keys = ["residual_m", "border_residual_m", "share_points_outside", "share_expert_outside", "spread_m",
-            "rmse_cl_m", "mae_cl_m", "rmse_mc_m", "mae_mc_m"]
+            "rmse_cl_m", "mae_cl_m", "rmse_mc_m", "mae_mc_m", "smooth_change_m", "qss_gt_s", "qss_mc_s"]
     print("| variant | " + " | ".join(keys) + " |")
     print("|---|" + "---|" * len(keys))
     for label, rs in rows.items():
@@ -113,10 +122,10 @@ def main() -> None:
     print("\n## Build time per track (default build, s)\n")
     print(" ".join(f"{n} {t:.1f}" for n, t in timings), f"| total {sum(t for _, t in timings):.1f}")
     print("\n## QSS lap time (f1 vehicle) on the expert line vs TUM's min-curvature line\n")
-    print("| track | gt [s] | tum-raceline [s] | bridged |")
-    print("|---|---|---|---|")
-    for n, a, b, br in laptimes:
-        print(f"| {n} | {a:.2f} | {b:.2f} | {br:.1%} |")
+    print("| track | gt [s] | tum-raceline [s] | gt / tum | bridged | smoothing change RMS [m] |")
+    print("|---|---|---|---|---|---|")
+    for n, a, b, br, ch in laptimes:
+        print(f"| {n} | {a:.2f} | {b:.2f} | {a / b:.3f} | {br:.1%} | {ch:.3f} |")
     print(f"\ndatasets → {out}")
 
 

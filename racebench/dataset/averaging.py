@@ -22,7 +22,7 @@ import numpy as np
 from scipy.interpolate import make_smoothing_spline
 from scipy.ndimage import maximum_filter1d, median_filter
 
-from racebench.dataset.smoothing import CUTOFF_M, smooth_in_corridor
+from racebench.dataset.smoothing import CUTOFF_M, DISPLACEMENT_CUTOFF_M, smooth_in_corridor
 from racebench.errors import InputError
 from racebench.track import Track
 
@@ -139,7 +139,8 @@ def _gap_ok(u_sorted: np.ndarray, query: np.ndarray, max_gap_m: float) -> np.nda
 
 
 def robust_average(track: Track, lines: list[LapLine], margin_m: float = 0.0,
-                   off_layout_m: float = OFF_LAYOUT_M, cutoff_m: float = CUTOFF_M) -> Average:
+                   off_layout_m: float = OFF_LAYOUT_M, cutoff_m: float = CUTOFF_M,
+                   displacement_cutoff_m: float = DISPLACEMENT_CUTOFF_M) -> Average:
     """Lap outliers out, per-point 3-MAD trimmed mean, then smoothed inside the corridor.
 
     Where the mean lies more than ``off_layout_m`` beyond a border, the cars drove where the
@@ -181,7 +182,8 @@ def robust_average(track: Track, lines: list[LapLine], margin_m: float = 0.0,
                          f"{measured.mean():.0%} of the lap (layout too different or no data)")
     raw = mean.copy()
     spread[~measured] = np.nan
-    smooth = smooth_in_corridor(track, mean, measured.astype(float), cutoff_m=cutoff_m, margin_m=margin_m)
+    smooth = smooth_in_corridor(track, mean, measured.astype(float), cutoff_m=cutoff_m,
+                                displacement_cutoff_m=displacement_cutoff_m, margin_m=margin_m)
     outside = ((raw < -track.w_right_m) | (raw > track.w_left_m)) & measured
     return Average(d_m=smooth, d_raw_m=raw, spread_m=spread, n_laps=n,
                    share_outside=float(outside.sum() / measured.sum()), rejected=rejected,

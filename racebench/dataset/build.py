@@ -36,6 +36,8 @@ class BuildOptions:
     """Keep the expert line this far inside the borders."""
     smooth_m: float = 40.0
     """Smoothing cutoff: waves of d(s) shorter than this are damped (sampling artefacts)."""
+    displacement_m: float = 150.0
+    """Cutoff of the displacement that moves the line into the corridor (0: clip instead)."""
     max_residual_m: float = 6.0
     """A mean distance to the centre line above this means the telemetry is not of this track."""
     lap_residual_factor: float = 2.0
@@ -117,8 +119,9 @@ def build_track(session: Session, track: Track, options: BuildOptions = BuildOpt
                 lines.append(fit_lap(track, lap, r.transform.apply(p)))
             except InputError as exc:
                 warnings.append(f"lap {lap} ({name} registration) skipped: {exc}")
-        candidates[name] = Candidate(r, lines, robust_average(track, lines, options.margin_m,
-                                                              cutoff_m=options.smooth_m))
+        candidates[name] = Candidate(r, lines, robust_average(
+            track, lines, options.margin_m, cutoff_m=options.smooth_m,
+            displacement_cutoff_m=options.displacement_m))
     chosen = choose_loss(candidates) if options.loss == "auto" else options.loss
     if chosen not in candidates:
         raise InputError(f"loss must be one of {', '.join(LOSS_CHOICES)} (got '{options.loss}')")

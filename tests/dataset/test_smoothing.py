@@ -41,3 +41,19 @@ def test_fold_limit_in_a_corner_tighter_than_the_corridor():
     lower, upper = corridor_bounds(circle)
     np.testing.assert_allclose(upper, 0.7 * 8.0, rtol=0.03)      # left is inside: 1 - d·κ ≥ 0.3
     np.testing.assert_allclose(lower, -7.0)
+
+
+def test_a_line_over_the_kerb_is_moved_in_not_clipped(sweepers):
+    """1.5 m beyond the border over ~80 m: clipping bends the line sharply, the smooth
+    displacement keeps its curvature far lower, and both stay inside."""
+    from racebench.dataset.smoothing import fit_into_corridor
+
+    s = sweepers.s_m
+    d = 4.0 + 3.5 * np.exp(-0.5 * ((s - 1200.0) / 40.0) ** 2)  # peak 7.5 m, border at 6 m
+    clipped = np.clip(d, -6.0, 6.0)
+    moved = fit_into_corridor(sweepers, d)
+    assert moved.max() <= 6.0 + 1e-9
+    curv = lambda x: np.max(np.abs(np.diff(x, 2))) / sweepers.step_m ** 2  # noqa: E731
+    assert curv(moved) < 0.5 * curv(clipped)
+    far = np.abs(s - 1200.0) > 600.0
+    np.testing.assert_allclose(moved[far], d[far], atol=0.05)     # the rest of the lap stays put
