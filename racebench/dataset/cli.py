@@ -104,12 +104,18 @@ def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, 
         raise click.ClickException(f"{len(failed)} of {len(names)} tracks failed: {', '.join(failed)}")
 
 
+TERMINAL_SKIP = ("theta_deg", "scale", "share_points_outside")
+"""Columns left out of the terminal table to fit a screen (they are in --report and the JSON)."""
+
+
 def quality_table(rows: list[dict]) -> Table:
-    table = Table(title="expert-line quality (m)")
-    for _, head, _ in TABLE_COLUMNS:
-        table.add_column(head, justify="left" if head in ("track", "driver", "loss") else "right")
+    table = Table(title="expert-line quality (m; θ, σ and more in --report and <TRACK>.json)")
+    cols = [(k, h, f) for k, h, f in TABLE_COLUMNS if k not in TERMINAL_SKIP]
+    for k, head, _ in cols:
+        table.add_column(head.replace(" [m]", ""), justify="left" if k in ("track", "driver", "loss") else "right",
+                         no_wrap=k in ("track", "loss"))
     for r in rows:
-        table.add_row(*[_fmt(r.get(k), f) for k, _, f in TABLE_COLUMNS])
+        table.add_row(*[_fmt(r.get(k), f) for k, _, f in cols])
     return table
 
 

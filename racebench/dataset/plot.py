@@ -47,6 +47,13 @@ def plot_dataset(ds: ExpertDataset, out_png: Path | str, mc_d_m: np.ndarray | No
     ax2.plot(s, d, color="crimson", lw=1, label="expert d(s)")
     if mc_d_m is not None and len(mc_d_m) == len(s):
         ax2.plot(s, mc_d_m, color="tab:blue", lw=0.8, label="min-curvature line")
+    off = c["measured"] < 0.5
+    if off.any():
+        edges = np.flatnonzero(np.diff(np.r_[0, off.astype(int), 0]))
+        for i, (a, b) in enumerate(zip(edges[::2], edges[1::2])):
+            ax2.axvspan(s[a], s[b - 1], color="gold", alpha=0.3, label="bridged (layout differs)" if i == 0 else None)
+    wmax = float(max(c["w_left_m"].max(), c["w_right_m"].max()))
+    ax2.set_ylim(-wmax - 3.0, wmax + 3.0)
     ax2.set_xlabel("s [m]")
     ax2.set_ylabel("d [m] (left +)")
     ax2.legend(loc="upper right", fontsize=8, ncol=5)

@@ -92,11 +92,16 @@ def testing_session(syn):
     return session, TumTracks().load("Sakhir", 2.0)
 
 
-def test_real_testing_session_builds(testing_session):
-    """2026 Sakhir testing, VER: the 9-lap HARD run (laps 87-95) is chosen, lap 10 (frozen
-    positions with a lap time) is not, and the laps register with a small residual."""
+@pytest.fixture(scope="module")
+def testing_build(testing_session):
     session, track = testing_session
-    build = build_track(session, track, BuildOptions())
+    return build_track(session, track, BuildOptions())
+
+
+def test_real_testing_session_builds(testing_build):
+    """2026 Sakhir testing, VER: the 9-lap HARD run (laps 87-95) is chosen and the laps
+    register with a small residual."""
+    build = testing_build
     sel = build.selection
     assert sel.laps == list(range(87, 96))
     assert sel.stint == 14.0
@@ -108,3 +113,14 @@ def test_real_testing_session_builds(testing_session):
     assert q["spread_m"] < 0.2
     assert abs(q["theta_deg"]) < 0.5 and abs(q["scale"] / 0.1 - 1) < 0.01
     assert 2.0 < q["rmse_cl_m"] < 4.5
+
+
+def test_two_drivers_two_seasons_agree(syn, testing_session, testing_build):
+    """VER in 2026 testing and PIA in the 2025 race drive Sakhir within a few decimetres."""
+    if not syn.has_data("telemetry/f1-2025-race/Sakhir"):
+        pytest.skip("needs the shared race telemetry")
+    session, track = testing_session
+    src = F1RaceLaps()
+    race = build_track(src.session("Sakhir", src.default_location()), track, BuildOptions())
+    diff = race.result.average.d_m - testing_build.result.average.d_m
+    assert np.sqrt(np.mean(diff ** 2)) < 0.5
