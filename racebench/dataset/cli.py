@@ -42,18 +42,22 @@ def dataset():
 @click.option("--session", default="Race", show_default=True, help="session name for multi-session sources")
 @click.option("--keep", type=click.Choice(KEEP_MODES), default="raw", show_default=True,
               help="raw: raw position fixes only; all: also interpolated points")
-@click.option("--scale", type=click.Choice(SCALE_MODES), default="free", show_default=True)
-@click.option("--loss", type=click.Choice(LOSS_CHOICES), default="auto", show_default=True)
+@click.option("--scale", type=click.Choice(SCALE_MODES), default="free", show_default=True,
+              help="free: estimate the scale; fixed: use the source's units (0.1 m for FastF1)")
+@click.option("--loss", type=click.Choice(LOSS_CHOICES), default="auto", show_default=True,
+              help="registration loss; auto keeps the one with the smaller border residual")
 @click.option("--max-laps", default=15, show_default=True, type=click.IntRange(1))
 @click.option("--pace-tolerance", default=0.01, show_default=True, type=click.FloatRange(0, 1),
               help="largest relative deviation of a lap time from the stint's pace")
 @click.option("--margin", "margin_m", default=0.0, show_default=True, type=click.FloatRange(0),
-              help="clip the expert line this many metres inside the borders")
+              help="keep the expert line this many metres inside the borders")
+@click.option("--smooth", "smooth_m", default=40.0, show_default=True, type=click.FloatRange(1),
+              help="smoothing cutoff (m): shorter waves of d(s) are sampling artefacts")
 @click.option("--step", "step_m", default=2.0, show_default=True, type=click.FloatRange(0.1))
 @click.option("--report", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="also write the quality table as Markdown to this file")
 def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, max_laps, pace_tolerance,
-              margin_m, step_m, report):
+              margin_m, smooth_m, step_m, report):
     """Build dataset files (one per track) and print the quality table."""
     from racebench.plugins.tracks.tum import TumTracks
 
@@ -66,7 +70,7 @@ def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, 
                 raise RacebenchError(f"source {source.name} has no tracks at {location}")
     except RacebenchError as exc:
         raise click.ClickException(str(exc)) from None
-    options = BuildOptions(keep=keep, scale=scale, loss=loss, step_m=step_m, margin_m=margin_m,
+    options = BuildOptions(keep=keep, scale=scale, loss=loss, step_m=step_m, margin_m=margin_m, smooth_m=smooth_m,
                            rules=SelectionRules(pace_tolerance=pace_tolerance, max_laps=max_laps),
                            driver=driver, session=session)
     out = out_dir or dataset_dir()
