@@ -109,7 +109,8 @@ def main() -> None:
     for label, rs in rows.items():
         print(f"| {label} | " + " | ".join(f"{np.mean([r[k] for r in rs]):.3f}" for k in keys) + " |")
     print("\n## Centre-line vs corridor loss per track (default build's two candidates)\n")
-    print("| track | CL: θ° | CL: border resid. | CL: spread | corridor: θ° | corridor: border resid. | corridor: spread | chosen |")
+    print("| track | CL: θ° | CL: border resid. | CL: spread | corridor: θ° | corridor: border resid. "
+          "| corridor: spread | chosen |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows[next(iter(variants))]:
         c, k = r["losses"]["centerline"], r["losses"]["corridor"]

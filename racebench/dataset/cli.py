@@ -137,7 +137,8 @@ def show_cmd(track, data_dir, out_png):
         ds = read_dataset(track, data_dir)
         if ds is None:
             where = data_dir or dataset_dir()
-            raise RacebenchError(f"no dataset for track '{track}' in {where}: run 'bench dataset build --track {track}'")
+            raise RacebenchError(f"no dataset for track '{track}' in {where}: "
+                                 f"run 'bench dataset build --track {track}'")
         mc = None
         try:
             from racebench.plugins.tracks.tum import TumTracks

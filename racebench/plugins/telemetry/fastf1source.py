@@ -68,7 +68,8 @@ def parse_location(location: str) -> tuple[int, str | None, str | None]:
     try:
         season = int(parts[0])
     except (IndexError, ValueError):
-        raise InputError(f"fastf1:{location}: expected SEASON[/EVENT[/SESSION]], e.g. 2025/Bahrain Grand Prix/R") from None
+        raise InputError(f"fastf1:{location}: expected SEASON[/EVENT[/SESSION]], "
+                         "e.g. 2025/Bahrain Grand Prix/R") from None
     return season, (parts[1] if len(parts) > 1 else None), (parts[2] if len(parts) > 2 else None)
 
 
@@ -105,7 +106,10 @@ def timing_from_fastf1(laps: pd.DataFrame, weather: pd.DataFrame | None = None) 
         opt("IsAccurate"), opt("Deleted"), opt("Position"))])
     df["gap_ahead_s"], df["gap_behind_s"] = gaps_at_line(df["driver"], end_s)
     if weather is not None and len(weather) and {"Time", "Rainfall"} <= set(weather.columns):
-        start_s = _seconds(laps["LapStartTime"]) if "LapStartTime" in laps.columns else end_s - df["lap_time_s"].to_numpy()
+        if "LapStartTime" in laps.columns:
+            start_s = _seconds(laps["LapStartTime"])
+        else:
+            start_s = end_s - df["lap_time_s"].to_numpy()
         rain = rain_during(start_s, end_s, _seconds(weather["Time"]), weather["Rainfall"].to_numpy(dtype=bool))
         df["rainfall"] = pd.Series(rain, index=df.index, dtype=object)
     return df
