@@ -17,7 +17,7 @@ from racebench.data import dataset_dir
 from racebench.dataset.build import LOSS_CHOICES, BuildOptions, build_track, dataset_payload
 from racebench.dataset.cleaning import KEEP_MODES
 from racebench.dataset.files import read_dataset, write_dataset
-from racebench.dataset.quality import TABLE_COLUMNS, _fmt, markdown_table
+from racebench.dataset.quality import STUDY_TABLE_I, TABLE_COLUMNS, _fmt, markdown_table, summary_stats
 from racebench.dataset.registration import SCALE_MODES
 from racebench.dataset.selection import SelectionRules
 from racebench.dataset.sources import resolve_source, telemetry_sources
@@ -99,7 +99,7 @@ def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, 
                 bar.console.print(f"[red]{name}: {exc}[/red]")
             bar.advance(task)
     if rows:
-        Console(width=max(console.width, 150)).print(quality_table(rows))
+        Console(width=max(console.width, 170)).print(quality_table(rows))
     if report and rows:
         report.parent.mkdir(parents=True, exist_ok=True)
         report.write_text(markdown_table(rows) + "\n")
@@ -117,9 +117,18 @@ def quality_table(rows: list[dict]) -> Table:
     cols = [(k, h, f) for k, h, f in TABLE_COLUMNS if k not in TERMINAL_SKIP]
     for k, head, _ in cols:
         table.add_column(head.replace(" [m]", ""), justify="left" if k in ("track", "driver", "loss") else "right",
-                         no_wrap=k in ("track", "loss"))
+                         no_wrap=True)
     for r in rows:
         table.add_row(*[_fmt(r.get(k), f) for k, _, f in cols])
+    study = {"rmse_cl_m": STUDY_TABLE_I["cl"]["rmse_m"], "mae_cl_m": STUDY_TABLE_I["cl"]["mae_m"],
+             "rmse_mc_m": STUDY_TABLE_I["mc"]["rmse_m"], "mae_mc_m": STUDY_TABLE_I["mc"]["mae_m"]}
+    table.add_section()
+    if len(rows) > 1:
+        table.add_row(*[f"mean ± std ({len(rows)})" if k == "track" else
+                        ("{:.2f} ± {:.2f}".format(*summary_stats(rows, k)) if k in study or k == "residual_m" else "")
+                        for k, _, _ in cols])
+    table.add_row(*["study Table I (17)" if k == "track" else
+                    (f"{study[k][0]:.2f} ± {study[k][1]:.2f}" if k in study else "") for k, _, _ in cols])
     return table
 
 
