@@ -99,7 +99,7 @@ def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, 
                 bar.console.print(f"[red]{name}: {exc}[/red]")
             bar.advance(task)
     if rows:
-        Console(width=max(console.width, 170)).print(quality_table(rows))
+        Console(width=max(console.width, 160)).print(quality_table(rows))
     if report and rows:
         report.parent.mkdir(parents=True, exist_ok=True)
         report.write_text(markdown_table(rows) + "\n")
@@ -109,14 +109,17 @@ def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, 
 
 
 TERMINAL_SKIP = ("theta_deg", "scale", "share_points_outside")
+SHORT = {"laps": "laps", "residual_m": "resid", "border_residual_m": "border", "share_expert_outside": "out",
+         "share_bridged": "bridged", "spread_m": "spread"}
 """Columns left out of the terminal table to fit a screen (they are in --report and the JSON)."""
 
 
 def quality_table(rows: list[dict]) -> Table:
-    table = Table(title="expert-line quality (m; θ, σ and more in --report and <TRACK>.json)")
+    table = Table(title="expert-line quality [m] (laps used/rejected; out = expert line beyond the borders "
+                        "before fitting it in; θ, σ and more in --report and <TRACK>.json)")
     cols = [(k, h, f) for k, h, f in TABLE_COLUMNS if k not in TERMINAL_SKIP]
     for k, head, _ in cols:
-        table.add_column(head.replace(" [m]", ""), justify="left" if k in ("track", "driver", "loss") else "right",
+        table.add_column(SHORT.get(k, head.replace(" [m]", "")), justify="left" if k in ("track", "driver", "loss") else "right",
                          no_wrap=True)
     for r in rows:
         table.add_row(*[_fmt(r.get(k), f) for k, _, f in cols])
@@ -124,11 +127,11 @@ def quality_table(rows: list[dict]) -> Table:
              "rmse_mc_m": STUDY_TABLE_I["mc"]["rmse_m"], "mae_mc_m": STUDY_TABLE_I["mc"]["mae_m"]}
     table.add_section()
     if len(rows) > 1:
-        table.add_row(*[f"mean ± std ({len(rows)})" if k == "track" else
-                        ("{:.2f} ± {:.2f}".format(*summary_stats(rows, k)) if k in study or k == "residual_m" else "")
+        table.add_row(*[f"mean±std ({len(rows)})" if k == "track" else
+                        ("{:.2f}±{:.2f}".format(*summary_stats(rows, k)) if k in study or k == "residual_m" else "")
                         for k, _, _ in cols])
-    table.add_row(*["study Table I (17)" if k == "track" else
-                    (f"{study[k][0]:.2f} ± {study[k][1]:.2f}" if k in study else "") for k, _, _ in cols])
+    table.add_row(*["study Table I" if k == "track" else
+                    (f"{study[k][0]:.2f}±{study[k][1]:.2f}" if k in study else "") for k, _, _ in cols])
     return table
 
 
