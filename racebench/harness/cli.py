@@ -289,5 +289,11 @@ def tracks_fetch(database, source, dest):
     console.print(f"{n} tracks → {folder}")
 
 
+# ---------------------------------------------------------------------------- dataset
+from racebench.dataset.cli import dataset  # noqa: E402  (a command group of its own module)
+
+main.add_command(dataset)
+
+
 if __name__ == "__main__":
     main()

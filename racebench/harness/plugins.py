@@ -27,6 +27,7 @@ BUILTIN_PLUGINS: dict[str, str] = {
     "initializers.mincurv": "racebench.plugins.initializers.mincurv",
     "solvers.qss": "racebench.plugins.solvers.qss",
     "solvers.mincurv": "racebench.plugins.solvers.mincurv",
+    "telemetry.builtin": "racebench.plugins.telemetry.builtin",
 }
 """Built-in plugin name → module. Loaded exactly like third-party entry points."""
 
