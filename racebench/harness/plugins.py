@@ -25,6 +25,7 @@ BUILTIN_PLUGINS: dict[str, str] = {
     "initializers.groundtruth": "racebench.plugins.initializers.groundtruth",
     "initializers.tum_raceline": "racebench.plugins.initializers.tum_raceline",
     "solvers.qss": "racebench.plugins.solvers.qss",
+    "solvers.mintime": "racebench.plugins.solvers.mintime",
 }
 """Built-in plugin name → module. Loaded exactly like third-party entry points."""
 

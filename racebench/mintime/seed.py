@@ -1,0 +1,133 @@
+"""IPOPT's initial point from a seed line (``geometry`` or ``full``) or from a coarser solution.
+
+``geometry`` (the study's setting): n(s) and ξ(s) from the seed line, every other state and
+control from a constant-speed guess (v = v_guess, β = ω_z = 0, controls 0) — with the
+centerline this is exactly the reference implementation's default initial point.
+``full``: every state and control consistent with the seed line: v from the ``qss`` speed
+profile on it, ω_z = v·κ_line, slip angles from the axle loads' share of m·v²·κ_line (inverse
+magic formula), δ and β from the steady-state kinematics, F_drive/F_brake from the
+longitudinal acceleration plus drag and rolling resistance, γ_y from the lateral acceleration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from racebench.mintime.model import NU, NX
+from racebench.mintime.nlp import Grid, NlpSolution
+from racebench.plugins.solvers.qss import speed_profile
+from racebench.raceline import Raceline
+from racebench.vehicle import G_MPS2, Tyre, Vehicle
+
+
+@dataclass
+class InitialPoint:
+    """Physical states at the grid points (N, NX), controls (N, NU), collocation states (N, d, NX)."""
+
+    x: np.ndarray
+    u: np.ndarray
+    xc: np.ndarray
+
+
+def _periodic(s_m, values, length_m) -> CubicSpline:
+    return CubicSpline(np.append(s_m, length_m), np.append(values, values[:1], axis=0), axis=0,
+                       bc_type="periodic")
+
+
+def _line_geometry(grid: Grid, d_m: np.ndarray):
+    """n, dn/ds and the path angle χ = ξ + β (relative to the reference line) at all points."""
+    trk = grid.track
+    spl = _periodic(trk.s_m, d_m, trk.length_m)
+    s_all = np.concatenate([trk.s_m[:, None], grid.s_colloc_m], axis=1)  # (N, d+1)
+    s_w = trk.wrap(s_all.ravel())
+    n = spl(s_w)
+    dn = spl(s_w, 1)
+    kap = trk.interp(trk.kappa_radpm, s_w)
+    chi = np.arctan2(dn, 1.0 - n * kap)
+    shape = s_all.shape
+    return n.reshape(shape), chi.reshape(shape), s_all
+
+
+def _assemble(per_point: np.ndarray, u: np.ndarray) -> InitialPoint:
+    """(N, d+1, NX) → grid states and collocation states."""
+    return InitialPoint(x=per_point[:, 0, :].copy(), u=u, xc=per_point[:, 1:, :].copy())
+
+
+def geometry_seed(grid: Grid, line: Raceline, veh: Vehicle, v_guess_mps: float) -> InitialPoint:
+    n, chi, _ = _line_geometry(grid, line.d_m)
+    pts = np.zeros(n.shape + (NX,))
+    pts[..., 0] = v_guess_mps
+    pts[..., 3] = n
+    pts[..., 4] = chi
+    return _assemble(pts, np.zeros((grid.n, NU)))
+
+
+def inverse_slip_angle(force_ratio: np.ndarray, tyre: Tyre) -> np.ndarray:
+    """Slip angle [rad] on the rising branch of the magic formula for F_y / D (sign kept)."""
+    alpha = np.linspace(0.0, 1.0, 4001)
+    ba = tyre.B * alpha
+    ratio = np.sin(tyre.C * np.arctan(ba - tyre.E * (ba - np.arctan(ba))))
+    peak = int(np.argmax(ratio))
+    r = np.clip(np.abs(force_ratio), 0.0, ratio[peak] * 0.98)
+    return np.sign(force_ratio) * np.interp(r, ratio[:peak + 1], alpha[:peak + 1])
+
+
+def full_seed(grid: Grid, line: Raceline, veh: Vehicle) -> InitialPoint:
+    trk = grid.track
+    n, chi, s_all = _line_geometry(grid, line.d_m)
+    shape = n.shape
+    n, chi = n.ravel(), chi.ravel()
+    v_grid, a_grid = speed_profile(line.kappa_radpm, line.ds_m, veh)
+    s_w = trk.wrap(s_all.ravel())
+    v = np.maximum(trk.interp(v_grid, s_w), 1.0)
+    ax = trk.interp(a_grid, s_w)
+    kap_line = trk.interp(line.kappa_radpm, s_w)
+    m, lf, lr = veh.mass_kg, veh.cog_to_front_m, veh.cog_to_rear_m
+    wb = lf + lr
+    ay = v**2 * kap_line
+    omega = v * kap_line
+    # axle lateral forces by yaw balance, against axle capacity μ·F_z(1 + eps·F_z,wheel/F_z0)
+    fz_f = m * G_MPS2 * lr / wb + veh.lift_coeff_front_kgpm * v**2
+    fz_r = m * G_MPS2 * lf / wb + veh.lift_coeff_rear_kgpm * v**2
+    tf, tr = veh.tyre_front, veh.tyre_rear
+    cap_f = veh.mu * fz_f * (1.0 + tf.eps * 0.5 * fz_f / tf.fz0_n)
+    cap_r = veh.mu * fz_r * (1.0 + tr.eps * 0.5 * fz_r / tr.fz0_n)
+    alpha_f = inverse_slip_angle(m * ay * lr / wb / cap_f, tf)
+    alpha_r = inverse_slip_angle(m * ay * lf / wb / cap_r, tr)
+    beta = lr * kap_line - alpha_r
+    delta = np.clip(alpha_f + beta + lf * kap_line, -0.98 * veh.steer_max_rad, 0.98 * veh.steer_max_rad)
+    xi = chi - beta
+    pts = np.stack([v, beta, omega, n, xi], axis=-1).reshape(shape + (NX,))
+    # controls: interval averages of the point values
+    f_long = m * ax + veh.drag_coeff_kgpm * v**2 + veh.rolling_resistance * m * G_MPS2
+    f_drive = np.clip(f_long, 0.0, np.minimum(veh.drive_force_max_n, veh.power_max_w / v))
+    f_brake = np.clip(f_long, -veh.brake_force_max_n, 0.0)
+    t_mean = 0.5 * (veh.track_width_front_m + veh.track_width_rear_m)
+    gamma = m * ay * veh.cog_height_m / t_mean
+    per_point = np.stack([delta, f_drive, f_brake, gamma], axis=-1).reshape(shape + (NU,))
+    u = per_point.mean(axis=1)
+    return _assemble(pts, u)
+
+
+def from_solution(coarse: NlpSolution, coarse_grid: Grid, grid: Grid) -> InitialPoint:
+    """A coarser grid's solution interpolated onto ``grid`` (states linear in s, controls between midpoints)."""
+    length = grid.track.length_m
+    s_c = np.concatenate([coarse_grid.track.s_m[:, None], coarse_grid.s_colloc_m], axis=1).ravel()
+    x_c = np.concatenate([coarse.x[:, None, :], coarse.xc], axis=1).reshape(-1, NX)
+    order = np.argsort(s_c)
+    s_c, x_c = s_c[order], x_c[order]
+    s_ext = np.concatenate([s_c[-1:] - length, s_c, s_c[:1] + length])
+    x_ext = np.concatenate([x_c[-1:], x_c, x_c[:1]])
+    s_f = np.concatenate([grid.track.s_m[:, None], grid.s_colloc_m], axis=1)
+    s_fw = np.mod(s_f.ravel(), length)
+    pts = np.stack([np.interp(s_fw, s_ext, x_ext[:, i]) for i in range(NX)], axis=-1)
+    pts = pts.reshape(s_f.shape + (NX,))
+    mid_c = coarse_grid.track.s_m + 0.5 * coarse_grid.h_m
+    mid_ext = np.concatenate([mid_c[-1:] - length, mid_c, mid_c[:1] + length])
+    u_ext = np.concatenate([coarse.u[-1:], coarse.u, coarse.u[:1]])
+    mid_f = np.mod(grid.track.s_m + 0.5 * grid.h_m, length)
+    u = np.stack([np.interp(mid_f, mid_ext, u_ext[:, i]) for i in range(NU)], axis=-1)
+    return _assemble(pts, u)

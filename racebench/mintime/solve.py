@@ -1,0 +1,120 @@
+"""One minimum-time solve: grid, initial point, optional coarse pass, IPOPT, optimized line."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from racebench.mintime.config import MintimeConfig
+from racebench.mintime.model import CONTROLS, evaluate
+from racebench.mintime.nlp import NlpSolution, Transcription
+from racebench.mintime.seed import InitialPoint, from_solution, full_seed, geometry_seed
+from racebench.raceline import Raceline
+from racebench.track import Track
+from racebench.vehicle import Vehicle
+
+
+@dataclass
+class MintimeRun:
+    """Everything one solve produced (the plugin turns it into a SolverResult)."""
+
+    solution: NlpSolution
+    transcription: Transcription
+    line: Raceline
+    timings_s: dict = field(default_factory=dict)
+    coarse: NlpSolution | None = None
+
+
+def solver_track(track: Track, step_m: float) -> Track:
+    """The track on the collocation grid (the seed's grid if its step already matches)."""
+    n = max(int(round(track.length_m / step_m)), 8)
+    if n == track.n_points:
+        return track
+    return track.resampled(track.length_m / n)
+
+
+def seed_on(track: Track, seed: Raceline) -> Raceline:
+    """The seed's d(s) on another grid of the same track (periodic linear interpolation)."""
+    if track is seed.track:
+        return seed
+    return Raceline(track, seed.track.interp(seed.d_m, track.s_m))
+
+
+def initial_point(tr: Transcription, line: Raceline, cfg: MintimeConfig) -> InitialPoint:
+    if cfg.seed == "full":
+        return full_seed(tr.grid, line, tr.vehicle)
+    return geometry_seed(tr.grid, line, tr.vehicle, cfg.v_guess_mps)
+
+
+def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> MintimeRun:
+    """Solve on ``cfg.step_m`` from ``seed`` (through a coarse pass when ``cfg.coarse_step_m``)."""
+    timings = {"build": 0.0, "seed": 0.0, "ipopt": 0.0, "function_evals": 0.0}
+    coarse_sol = None
+    warm: InitialPoint | None = None
+    if cfg.coarse_step_m:
+        ctrack = solver_track(seed.track, cfg.coarse_step_m)
+        ccfg = cfg.with_step(cfg.coarse_step_m)
+        ctr = Transcription(ctrack, vehicle, ccfg)
+        timings["build"] += ctr.build_time_s
+        t0 = time.perf_counter()
+        cinit = initial_point(ctr, seed_on(ctrack, seed), ccfg)
+        timings["seed"] += time.perf_counter() - t0
+        coarse_sol = ctr.solve(ctr.pack(cinit.x, cinit.u, cinit.xc))
+        timings["coarse_ipopt"] = coarse_sol.timings_s["ipopt"]
+        timings["ipopt"] += coarse_sol.timings_s["ipopt"]
+        timings["function_evals"] += coarse_sol.timings_s["function_evals"]
+        if coarse_sol.success:
+            ftrack = solver_track(seed.track, cfg.step_m)
+            warm = from_solution(coarse_sol, ctr.grid, Transcription.grid_for(ftrack))
+    track = solver_track(seed.track, cfg.step_m)
+    fine_cfg = cfg
+    if warm is not None:
+        # a primal point near the optimum: start with a small barrier parameter
+        fine_cfg = cfg.warm_config()
+    tr = Transcription(track, vehicle, fine_cfg)
+    timings["build"] += tr.build_time_s
+    t0 = time.perf_counter()
+    line = seed_on(track, seed)
+    init = warm if warm is not None else initial_point(tr, line, cfg)
+    w0 = tr.pack(init.x, init.u, init.xc)
+    timings["seed"] += time.perf_counter() - t0
+    sol = tr.solve(w0)
+    timings["ipopt"] += sol.timings_s["ipopt"]
+    timings["function_evals"] += sol.timings_s["function_evals"]
+    timings["ipopt_without_evals"] = timings["ipopt"] - timings["function_evals"]
+    t0 = time.perf_counter()
+    out_line = optimized_line(tr, sol)
+    timings["extract"] = time.perf_counter() - t0
+    if coarse_sol is not None:  # one convergence history: the coarse pass first (stage 0)
+        sol.history = ([{**h, "stage": 0.0} for h in coarse_sol.history]
+                       + [{**h, "stage": 1.0} for h in sol.history])
+    return MintimeRun(solution=sol, transcription=tr, line=out_line, timings_s=timings, coarse=coarse_sol)
+
+
+def optimized_line(tr: Transcription, sol: NlpSolution) -> Raceline:
+    """The solution as a Raceline on the collocation grid: n, v, a_x, a_y, controls, states, time."""
+    track = tr.grid.track
+    x, u = sol.x, sol.u
+    dx, sf = evaluate(tr.model.dynamics, x, u, track.kappa_radpm[:, None])
+    _power, _kamm, _load, acc = evaluate(tr.model.path, x, u)
+    ax = dx[:, 0] / sf[:, 0]  # dv/dt along the path
+    dt = _interval_times(tr, sol)
+    t = np.concatenate([[0.0], np.cumsum(dt)[:-1]])
+    extra = {
+        "n_m": x[:, 3].copy(), "beta_rad": x[:, 1].copy(), "omega_z_radps": x[:, 2].copy(),
+        "xi_rad": x[:, 4].copy(), "ay_mps2": acc[:, 1].copy(), "t_s": t,
+        **{name: u[:, i].copy() for i, name in enumerate(CONTROLS)},
+    }
+    return Raceline(track, x[:, 3].copy(), v_mps=x[:, 0].copy(), ax_mps2=ax,
+                    lap_time_s=sol.lap_time_s, extra=extra)
+
+
+def _interval_times(tr: Transcription, sol: NlpSolution) -> np.ndarray:
+    col, h = tr.grid.colloc, tr.grid.h_m
+    kap = tr.grid.kappa_colloc()
+    n, d = sol.xc.shape[:2]
+    _dx, sf = evaluate(tr.model.dynamics, sol.xc.reshape(-1, sol.xc.shape[2]),
+                       np.repeat(sol.u, d, axis=0), kap.reshape(-1, 1))
+    return h * (sf.reshape(n, d) * col.B[None, 1:]).sum(axis=1)

@@ -1,0 +1,72 @@
+"""``mintime``: minimum-time optimal control on the seed's track, CasADi + IPOPT.
+
+Christ et al. (2021) double-track model with quasi-steady load transfer and a friction circle
+per tyre (see :mod:`racebench.mintime`). The seed line becomes IPOPT's initial point
+(``--seed geometry``: n and ξ only; ``--seed full``: every state and control). Every run
+records IPOPT's iterations, status, build / IPOPT / function-evaluation times and the
+per-iteration objective and infeasibilities; the optimized line carries n, v, a_x, a_y, the
+other states and the controls. Options: see ``racebench.mintime.config.OPTION_HELP``.
+"""
+
+from __future__ import annotations
+
+import time
+
+from racebench import hookimpl
+from racebench.mintime.config import parse_options
+from racebench.mintime.diagnose import SUCCESS, failure_message
+from racebench.mintime.solve import solve_mintime
+from racebench.mintime.verify import verify_solution
+from racebench.raceline import Raceline
+from racebench.types import SolverResult
+from racebench.vehicle import Vehicle
+
+
+class MintimeSolver:
+    name = "mintime"
+    description = "minimum-time optimal control, double-track model (Christ et al. 2021), CasADi + IPOPT"
+
+    def skip_reason(self, track, vehicle, initializer):
+        return None
+
+    def solve(self, seed: Raceline, vehicle: Vehicle, options: dict[str, str]) -> SolverResult:
+        t0 = time.perf_counter()
+        cfg = parse_options(options, vehicle)
+        try:
+            run = solve_mintime(seed, vehicle, cfg)
+        except RuntimeError as exc:  # CasADi refuses the problem or IPOPT crashes
+            first = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+            return SolverResult(raceline=None, status="failed", solver_status="casadi_error",
+                                message=f"CasADi/IPOPT raised an error: {first}",
+                                timings_s={"total": time.perf_counter() - t0})
+        sol, tr = run.solution, run.transcription
+        timings = dict(run.timings_s)
+        metrics = {
+            "intervals": float(tr.grid.n), "nlp_variables": float(tr.n_vars),
+            "nlp_constraints": float(len(tr.lbg)), "step_m": tr.grid.h_m,
+            "objective": sol.objective, "last_iterate_lap_time_s": sol.lap_time_s,
+        }
+        if run.coarse is not None:
+            metrics["coarse_iterations"] = float(run.coarse.iterations)
+            metrics["coarse_lap_time_s"] = run.coarse.lap_time_s
+        ok = sol.return_status in SUCCESS
+        if ok and cfg.verify:
+            tv = time.perf_counter()
+            metrics.update(verify_solution(tr, sol, run.line))
+            timings["verify"] = time.perf_counter() - tv
+        timings["total"] = time.perf_counter() - t0
+        iterations = sol.iterations
+        metrics["total_iterations"] = float(sol.iterations + (run.coarse.iterations if run.coarse else 0))
+        if ok:
+            return SolverResult(raceline=run.line, status="ok", solver_status=sol.return_status,
+                                iterations=iterations, timings_s=timings, metrics=metrics,
+                                history=sol.history)
+        message = failure_message(sol.return_status, tr.grid.track, vehicle, cfg, sol.iterations)
+        return SolverResult(raceline=None, status="failed", message=message,
+                            solver_status=sol.return_status, iterations=iterations,
+                            timings_s=timings, metrics=metrics, history=sol.history)
+
+
+@hookimpl
+def racebench_solvers():
+    return [MintimeSolver()]
