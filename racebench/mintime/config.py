@@ -49,7 +49,7 @@ class MintimeConfig:
     max_time_s: float = math.inf
     coarse_step_m: float = 0.0
     build: str = "mapped"
-    path_points: str = "end"
+    path_points: str = "all"
     scaling: str = "vehicle"
     tol: float = 1e-7
     mu_strategy: str = "monotone"

@@ -139,8 +139,7 @@ def steady_state_lateral_accel(veh: Vehicle) -> float:
     Closed form: each axle carries the share of m·a_y that yaw balance gives it (front
     l_r/l, rear l_f/l); its capacity is Σ μ·F_z,i(1 + eps·F_z,i/F_z0) over its two wheels, with
     the lateral load transfer γ_y = m·a_y·h/t̄ split by the roll share. Equating demand and
-    capacity is a quadratic in a_y per axle; the smaller root of the limiting axle is the
-    answer. Neglects the small drag induced by the slip angles and rolling resistance.
+    capacity is a quadratic in a_y per axle; the limiting axle gives the answer. Neglects the small drag induced by the slip angles and rolling resistance.
     """
     m, g = veh.mass_kg, G_MPS2
     wb = veh.wheelbase_m
@@ -151,15 +150,50 @@ def steady_state_lateral_accel(veh: Vehicle) -> float:
         (m * g * veh.cog_to_rear_m / wb, veh.cog_to_rear_m / wb, veh.roll_share_front, veh.tyre_front),
         (m * g * veh.cog_to_front_m / wb, veh.cog_to_front_m / wb, 1.0 - veh.roll_share_front, veh.tyre_rear),
     ):
-        # demand m·s·a = μ[Fz + eps/Fz0 (Fz²/2 + 2 (share·T·a)²)]  →  A a² − b a + c = 0
+        # demand m·s·a = capacity μ[Fz + eps/Fz0 (Fz²/2 + 2 (share·T·a)²)] = c − A a²
         a_coef = -veh.mu * tyre.eps / tyre.fz0_n * 2.0 * (share * transfer_per_ay) ** 2
         b_coef = m * demand_share
         c_coef = veh.mu * (fz_axle + tyre.eps / tyre.fz0_n * fz_axle**2 / 2.0)
         if abs(a_coef) < 1e-12:
             out.append(c_coef / b_coef)
-        else:
-            disc = b_coef**2 - 4.0 * a_coef * c_coef
+        else:  # A a² + b a − c = 0, the root that tends to c/b as A → 0
+            disc = b_coef**2 + 4.0 * a_coef * c_coef
             if disc < 0:
                 raise ValueError("no steady state: the load-sensitivity quadratic has no real root")
-            out.append((b_coef - np.sqrt(disc)) / (2.0 * a_coef))
+            out.append((-b_coef + np.sqrt(disc)) / (2.0 * a_coef))
     return float(min(out))
+
+
+def steady_state_speed(veh: Vehicle, radius_m: float) -> float:
+    """Fastest steady-state speed [m/s] of the full model on a circle of radius ``radius_m``.
+
+    A small NLP over (v, β, δ, F_drive, F_brake, γ_y) with dv/ds = dβ/ds = dω_z/ds = 0,
+    ω_z = v/R, ξ = −β, the load-transfer equation and the friction circles, i.e. the same
+    equations as the lap problem without any discretization. Left turn, reference line on the
+    circle (n = 0, κ = 1/R).
+    """
+    v, beta, delta, f_drive, f_brake, gamma = (ca.SX.sym(n) for n in ("v", "b", "d", "fd", "fb", "g"))
+    fns = build_model(veh)
+    x = ca.vertcat(v, beta, v / radius_m, 0.0, -beta)
+    u = ca.vertcat(delta, f_drive, f_brake, gamma)
+    dx, _sf = fns.dynamics(x, u, 1.0 / radius_m)
+    power, kamm, load, _acc = fns.path(x, u)
+    w = ca.vertcat(v, beta, delta, f_drive, f_brake, gamma)
+    g = ca.vertcat(dx[0], dx[1], dx[2], load, kamm, power)
+    solver = ca.nlpsol("steady_state", "ipopt", {"x": w, "f": -v, "g": g},
+                       {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}})
+    mg = veh.mass_kg * G_MPS2
+    v0 = min(np.sqrt(0.7 * steady_state_lateral_accel(veh) * radius_m), 0.9 * veh.v_max_mps)
+    ay0 = v0**2 / radius_m
+    t_mean = 0.5 * (veh.track_width_front_m + veh.track_width_rear_m)
+    x0 = [v0, veh.cog_to_rear_m / radius_m - 0.02,
+          min(veh.wheelbase_m / radius_m + 0.03, 0.9 * veh.steer_max_rad),
+          0.05 * veh.mass_kg * ay0, 0.0, veh.mass_kg * ay0 * veh.cog_height_m / t_mean]
+    sol = solver(x0=x0,
+                 lbx=[1.0, -0.5, -veh.steer_max_rad, 0.0, -veh.brake_force_max_n, -10 * mg],
+                 ubx=[veh.v_max_mps, 0.5, veh.steer_max_rad, veh.drive_force_max_n, 0.0, 10 * mg],
+                 lbg=[0, 0, 0, 0, -np.inf, -np.inf, -np.inf, -np.inf, -np.inf],
+                 ubg=[0, 0, 0, 0, 1, 1, 1, 1, veh.power_max_w])
+    if not solver.stats()["success"]:
+        raise ValueError(f"no steady state on R = {radius_m} m: {solver.stats()['return_status']}")
+    return float(sol["x"][0])

@@ -4,19 +4,20 @@
 control from a constant-speed guess (v = v_guess, β = ω_z = 0, controls 0) — with the
 centerline this is exactly the reference implementation's default initial point.
 ``full``: every state and control consistent with the seed line: v from the ``qss`` speed
-profile on it, ω_z = v·κ_line, slip angles from the axle loads' share of m·v²·κ_line (inverse
+profile on it (with μ scaled to the model's steady-state grip, see :func:`model_grip`), ω_z = v·κ_line, slip angles from the axle loads' share of m·v²·κ_line (inverse
 magic formula), δ and β from the steady-state kinematics, F_drive/F_brake from the
 longitudinal acceleration plus drag and rolling resistance, γ_y from the lateral acceleration.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from racebench.mintime.model import NU, NX
+from racebench.mintime.model import NU, NX, steady_state_speed
 from racebench.mintime.nlp import Grid, NlpSolution
 from racebench.plugins.solvers.qss import speed_profile
 from racebench.raceline import Raceline
@@ -75,12 +76,30 @@ def inverse_slip_angle(force_ratio: np.ndarray, tyre: Tyre) -> np.ndarray:
     return np.sign(force_ratio) * np.interp(r, ratio[:peak + 1], alpha[:peak + 1])
 
 
+@lru_cache(maxsize=16)
+def model_grip(veh: Vehicle) -> Vehicle:
+    """``veh`` with μ scaled to the double-track model's steady-state grip.
+
+    ``qss`` treats the car as a point mass that can use μ·F_z; the model's tyres deliver less
+    (load sensitivity, load transfer, the drag of the slip angles). Scaling μ by the model's
+    steady-state a_y / (μ·g) at half the top speed (aero off) keeps the seed's speeds feasible.
+    """
+    bare = veh.with_aero()
+    radius = (0.5 * veh.v_max_mps) ** 2 / (veh.mu * G_MPS2)
+    try:
+        v = steady_state_speed(bare, radius)
+    except ValueError:
+        return veh
+    ratio = min(v**2 / radius / (veh.mu * G_MPS2), 1.0)
+    return replace(veh, mu=veh.mu * ratio)
+
+
 def full_seed(grid: Grid, line: Raceline, veh: Vehicle) -> InitialPoint:
     trk = grid.track
     n, chi, s_all = _line_geometry(grid, line.d_m)
     shape = n.shape
     n, chi = n.ravel(), chi.ravel()
-    v_grid, a_grid = speed_profile(line.kappa_radpm, line.ds_m, veh)
+    v_grid, a_grid = speed_profile(line.kappa_radpm, line.ds_m, model_grip(veh))
     s_w = trk.wrap(s_all.ravel())
     v = np.maximum(trk.interp(v_grid, s_w), 1.0)
     ax = trk.interp(a_grid, s_w)

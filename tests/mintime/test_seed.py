@@ -1,0 +1,83 @@
+"""Initial points from a seed line: geometry, full, and a coarse solution on a finer grid."""
+
+import numpy as np
+import pytest
+
+from racebench.mintime.collocation import legendre
+from racebench.mintime.nlp import Grid, NlpSolution
+from racebench.mintime.seed import from_solution, full_seed, geometry_seed, inverse_slip_angle
+from racebench.plugins.solvers.qss import speed_profile
+from racebench.raceline import Raceline
+from tests.mintime.helpers import circle
+
+
+def test_geometry_seed_carries_n_and_path_angle(tum_racecar):
+    track = circle(60.0, 6.0, 3.0)
+    s = track.s_m
+    d = 2.0 * np.sin(2 * np.pi * s / track.length_m * 3)
+    grid = Grid(track, legendre(3))
+    init = geometry_seed(grid, Raceline(track, d), tum_racecar, 20.0)
+    assert np.allclose(init.x[:, 3], d, atol=1e-9)
+    assert np.all(init.x[:, 0] == 20.0) and np.all(init.u == 0.0)
+    assert np.all(init.x[:, [1, 2]] == 0.0)
+    # ξ = atan(n' / (1 − nκ)) with n' the analytic derivative of the offset
+    dn = 2.0 * np.cos(2 * np.pi * s / track.length_m * 3) * 2 * np.pi / track.length_m * 3
+    expected = np.arctan2(dn, 1 - d * track.kappa_radpm)
+    assert np.allclose(init.x[:, 4], expected, atol=2e-3)
+    # collocation points lie between the grid points of the same interval
+    assert np.allclose(init.xc[:, 0, 3], 2.0 * np.sin(2 * np.pi * grid.s_colloc_m[:, 0] / track.length_m * 3),
+                       atol=1e-3)
+
+
+def test_full_seed_on_a_circle_is_steady_cornering(tum_racecar):
+    track = circle(80.0, 6.0, 4.0)
+    line = Raceline(track, np.zeros(track.n_points))
+    init = full_seed(Grid(track, legendre(3)), line, tum_racecar)
+    v = init.x[:, 0]
+    assert np.ptp(v) < 5e-3 * v.mean()  # QSS itself dips where it starts its passes
+    assert np.allclose(init.x[:, 2], v * line.kappa_radpm)  # ω = v κ
+    assert np.allclose(init.x[:, 4], -init.x[:, 1], atol=1e-9)  # ξ + β = 0 on the reference line
+    # no faster than the (point-mass) QSS speed; steering between kinematic angle and the lock
+    v_qss, _ = speed_profile(line.kappa_radpm, line.ds_m, tum_racecar)
+    assert np.all(v <= v_qss + 1e-9)
+    delta = init.u[:, 0]
+    assert np.all(delta > tum_racecar.wheelbase_m / 80.0) and np.all(delta < tum_racecar.steer_max_rad)
+    # constant speed: the drive force balances drag and rolling resistance, the brake is off
+    m, g = tum_racecar.mass_kg, 9.81
+    expected = tum_racecar.drag_coeff_kgpm * v.mean() ** 2 + tum_racecar.rolling_resistance * m * g
+    assert np.median(init.u[:, 1]) == pytest.approx(expected, rel=1e-3)
+    assert np.all(init.u[:, 1] > 0.0) and np.all(init.u[:, 2] == 0.0)
+    t_mean = 0.5 * (tum_racecar.track_width_front_m + tum_racecar.track_width_rear_m)
+    expected_gamma = m * v**2 * line.kappa_radpm * tum_racecar.cog_height_m / t_mean
+    assert np.median(init.u[:, 3]) == pytest.approx(np.median(expected_gamma), rel=1e-3)
+
+
+def test_inverse_slip_angle_inverts_the_magic_formula(tum_racecar):
+    tyre = tum_racecar.tyre_front
+    alpha = np.array([-0.05, -0.01, 0.0, 0.02, 0.04])
+    ba = tyre.B * alpha
+    ratio = np.sin(tyre.C * np.arctan(ba - tyre.E * (ba - np.arctan(ba))))
+    assert np.allclose(inverse_slip_angle(ratio, tyre), alpha, atol=1e-4)
+    assert inverse_slip_angle(np.array([5.0]), tyre)[0] < 0.2  # beyond the peak: clipped, not NaN
+
+
+def test_coarse_solution_interpolates_linear_fields_exactly():
+    coarse = circle(50.0, 5.0, 10.0)
+    fine = coarse.resampled(5.0)
+    cg, fg = Grid(coarse, legendre(3)), Grid(fine, legendre(3))
+    s_grid, s_col = coarse.s_m, cg.s_colloc_m
+    # a periodic field that is linear between the coarse points: a triangle wave in s
+    L = coarse.length_m
+
+    def tri(s):
+        return 1.0 - np.abs(np.mod(s, L) / L * 2 - 1.0)
+
+    x = np.stack([tri(s_grid) * (i + 1) for i in range(5)], axis=1)
+    xc = np.stack([tri(s_col) * (i + 1) for i in range(5)], axis=2)
+    u = np.stack([tri(s_grid + 0.5 * cg.h_m) * (i + 1) for i in range(4)], axis=1)
+    sol = NlpSolution(x=x, u=u, xc=xc, lap_time_s=0.0, objective=0.0, return_status="", success=True, iterations=0)
+    init = from_solution(sol, cg, fg)
+    assert np.allclose(init.x[:, 2], 3 * tri(fine.s_m), atol=0.02)
+    mid = fine.s_m + 0.5 * fg.h_m
+    away = (mid > cg.h_m) & (mid < L - cg.h_m)  # the triangle's kink at s = 0 is not linear
+    assert np.allclose(init.u[away, 1], 2 * tri(mid[away]), atol=1e-9)
