@@ -38,10 +38,9 @@ def trajectory_array(line: Raceline, *, closed: bool = True, psi_zero: str = "no
     return rows
 
 
-def write_trajectory_csv(raceline: Raceline, path: Path | str, *, closed: bool = True,
-                         psi_zero: str = "north", comment: str | None = None) -> Path:
-    """Write ``raceline`` to ``path`` in the race-trajectory layout; returns the path."""
-    path = Path(path)
+def trajectory_text(raceline: Raceline, *, closed: bool = True, psi_zero: str = "north",
+                    comment: str | None = None) -> str:
+    """The file content of :func:`write_trajectory_csv` (a comment line, the header, the rows)."""
     rows = trajectory_array(raceline, closed=closed, psi_zero=psi_zero)
     lines = []
     info = comment if comment is not None else (
@@ -49,10 +48,18 @@ def write_trajectory_csv(raceline: Raceline, path: Path | str, *, closed: bool =
     if info:
         lines.append(f"# {info}")
     lines.append("# " + "; ".join(COLUMNS))
-    body = "\n".join("; ".join(f"{v:.7f}" for v in row) for row in rows)
+    lines += ["; ".join(f"{v:.7f}" for v in row) for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_trajectory_csv(raceline: Raceline, path: Path | str, *, closed: bool = True,
+                         psi_zero: str = "north", comment: str | None = None) -> Path:
+    """Write ``raceline`` to ``path`` in the race-trajectory layout; returns the path."""
+    path = Path(path)
+    text = trajectory_text(raceline, closed=closed, psi_zero=psi_zero, comment=comment)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text("\n".join(lines) + "\n" + body + "\n")
+        path.write_text(text)
     except OSError as exc:
         raise InputError(f"{path}: cannot write trajectory ({exc.strerror})") from None
     return path

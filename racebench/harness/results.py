@@ -5,8 +5,9 @@ Layout of ``<out>/<run-name>/``::
     runs/<key>.json        one row per run (the source of truth; written atomically)
     lines/<key>.parquet    the run's line on the grid: s_m, x_m, y_m, d_m, psi_rad, kappa_radpm,
                            vx_mps, ax_mps2 and any solver extras (controls, slip, ...)
-    lines/<key>.csv        the same line in the common race-trajectory CSV layout
-                           (s_m, x_m, y_m, psi_rad, kappa_radpm, vx_mps, ax_mps2)
+    lines/<key>.csv        the same line in the common race-trajectory CSV layout of TUM's
+                           traj_race_cl.csv (``racebench.export``: s_m; x_m; y_m; psi_rad;
+                           kappa_radpm; vx_mps; ax_mps2, closed lap, ψ = 0 north)
     history/<key>.parquet  per-iteration convergence (iteration, objective, inf_pr, inf_du)
     results.parquet        all rows as one table (rebuilt atomically after every run)
 
@@ -24,10 +25,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from racebench.export import trajectory_text
 from racebench.raceline import Raceline
-
-TRAJECTORY_COLUMNS = ["s_m", "x_m", "y_m", "psi_rad", "kappa_radpm", "vx_mps", "ax_mps2"]
-
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -56,22 +55,6 @@ def atomic_write_frame(path: Path, frame: pd.DataFrame) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-
-
-def trajectory_frame(line: Raceline) -> pd.DataFrame:
-    """The line in the race-trajectory layout that existing controllers read.
-
-    ``s_m`` is the arc length along the line itself, ``psi_rad`` its heading, ``vx_mps`` and
-    ``ax_mps2`` the speed profile and its acceleration.
-    """
-    n = line.track.n_points
-    v = line.v_mps if line.v_mps is not None else np.full(n, np.nan)
-    a = line.ax_mps2 if line.ax_mps2 is not None else np.full(n, np.nan)
-    return pd.DataFrame({
-        "s_m": line.s_line_m, "x_m": line.x_m, "y_m": line.y_m,
-        "psi_rad": np.mod(line.heading_rad + np.pi, 2 * np.pi) - np.pi,
-        "kappa_radpm": line.kappa_radpm, "vx_mps": v, "ax_mps2": a,
-    })
 
 
 class ResultStore:
@@ -106,7 +89,7 @@ class ResultStore:
         if line is not None:
             arrays = {k: np.asarray(v) for k, v in line.arrays().items() if np.ndim(v) == 1}
             atomic_write_frame(self.root / "lines" / f"{key}.parquet", pd.DataFrame(arrays))
-            atomic_write_frame(self.root / "lines" / f"{key}.csv", trajectory_frame(line))
+            atomic_write_bytes(self.root / "lines" / f"{key}.csv", trajectory_text(line).encode())
             row["line_file"] = f"lines/{key}.parquet"
         if history:
             atomic_write_frame(self.root / "history" / f"{key}.parquet", pd.DataFrame(history))

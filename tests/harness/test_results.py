@@ -4,7 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from racebench.harness.results import TRAJECTORY_COLUMNS, ResultStore, atomic_write_bytes, trajectory_frame
+from racebench.export import read_trajectory_csv
+from racebench.harness.results import ResultStore, atomic_write_bytes
 from racebench.plugins.solvers.qss import solve_qss
 from racebench.raceline import Raceline
 
@@ -25,12 +26,11 @@ def test_atomic_write_leaves_old_file_on_failure(tmp_path, monkeypatch):
 
 def test_trajectory_csv_layout(circle_track, f1, tmp_path):
     line = solve_qss(Raceline(circle_track, np.zeros(circle_track.n_points)), f1)
-    frame = trajectory_frame(line)
-    assert list(frame.columns) == TRAJECTORY_COLUMNS
-    assert frame.s_m.iloc[0] == 0 and np.all(np.diff(frame.s_m) > 0)
-    assert np.allclose(frame.kappa_radpm, 0.01, rtol=1e-3)
     store = ResultStore(tmp_path)
     store.write_run({"run_key": "k", "timestamp": "t", "status": "ok"}, line)
-    csv = pd.read_csv(tmp_path / "lines" / "k.csv")
-    assert np.allclose(csv.vx_mps, line.v_mps, atol=1e-5)
+    rows = read_trajectory_csv(tmp_path / "lines" / "k.csv")  # s, x, y, psi, kappa, v, a; closed
+    assert rows[0, 0] == 0 and np.all(np.diff(rows[:, 0]) > 0) and len(rows) == circle_track.n_points + 1
+    assert np.allclose(rows[:, 4], 0.01, rtol=1e-3)
+    assert np.allclose(rows[:-1, 5], line.v_mps, atol=1e-5)
+    assert pd.read_parquet(tmp_path / "lines" / "k.parquet").d_m.abs().max() == 0
     assert store.consolidate().run_key.tolist() == ["k"]
