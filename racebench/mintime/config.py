@@ -37,6 +37,8 @@ OPTION_HELP: dict[str, str] = {
     "verify": "re-evaluate the solution's constraints on a 10× finer grid and record the violations",
     "ipopt.<name>": "any IPOPT option, passed through",
 }
+"""Every key may also be written ``mintime.<key>`` (this solver only); keys scoped to another
+plugin (``mincurv.<key>``) are left alone, an unknown plain key is an error."""
 
 
 @dataclass(frozen=True)
@@ -133,7 +135,11 @@ def parse_options(options: dict[str, str] | None, vehicle: Vehicle) -> MintimeCo
                     "v_guess_mps": min(20.0, 0.5 * vehicle.v_max_mps)}
     ipopt: dict = {}
     known = {f.name for f in fields(MintimeConfig)} - {"ipopt"}
-    for key, text in opts.items():
+    for raw_key, text in opts.items():
+        key = raw_key.removeprefix("mintime.")
+        scope = key.split(".", 1)[0] if "." in key else None
+        if scope is not None and scope != "ipopt" and key == raw_key:
+            continue  # scoped to another plugin (e.g. mincurv.margin_m): not ours
         if key.startswith("ipopt."):
             name = key[len("ipopt."):]
             if not name:

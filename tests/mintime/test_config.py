@@ -38,3 +38,11 @@ def test_bad_options_name_the_option(tum_racecar, options, words):
     with pytest.raises(InputError) as exc:
         parse_options(options, tum_racecar)
     assert words in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_scoped_keys(tum_racecar):
+    cfg = parse_options({"mintime.step_m": "6", "mintime.ipopt.tol": "1e-5", "mincurv.margin_m": "0.2"},
+                        tum_racecar)
+    assert cfg.step_m == 6.0 and cfg.ipopt_options()["tol"] == 1e-5
+    with pytest.raises(InputError, match="unknown option 'stepm'"):
+        parse_options({"mintime.stepm": "3"}, tum_racecar)
