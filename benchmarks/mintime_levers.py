@@ -47,7 +47,7 @@ def run_levers(args) -> list[dict]:
     rows = []
     names = args.only or list(LEVERS)
     for name in names:
-        opts = {"step_m": str(args.step), **LEVERS[name]}
+        opts = {"step_m": str(args.step), "max_time_s": str(args.cap_s), **LEVERS[name]}
         row = timed_run(args.track, "tum-racecar", opts)
         row["lever"] = name
         rows.append(row)
@@ -76,6 +76,8 @@ def main():
     ap.add_argument("--track", default="Spielberg")
     ap.add_argument("--step", type=float, default=3.0)
     ap.add_argument("--only", nargs="*", help="lever names (default: all)")
+    ap.add_argument("--cap-s", type=float, default=300.0,
+                    help="IPOPT wall-time cap per lever run [s] (a capped row shows its status)")
     ap.add_argument("--growth", action="store_true", help="solve-time growth with the number of intervals")
     ap.add_argument("--steps", nargs="*", type=float, default=[12, 8, 6, 4.5, 3, 2])
     ap.add_argument("--out", type=Path, default=Path("results/benchmarks"))

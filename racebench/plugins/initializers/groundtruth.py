@@ -14,7 +14,8 @@ class GroundTruth:
 
     def skip_reason(self, track, vehicle):
         if "gt" not in track.lines:
-            return f"track {track.name} has no expert line (build the dataset: bench dataset build)"
+            return (f"track {track.name} has no expert line (the dataset covers TUM circuits with "
+                    f"Formula 1 telemetry: bench dataset build)")
         return None
 
     def generate(self, track, vehicle) -> Raceline:
