@@ -87,12 +87,12 @@ def test_same_seed_same_iterations(tum_track, tum_racecar):
     assert [h["inf_pr"] for h in runs[0].history] == [h["inf_pr"] for h in runs[1].history]
 
 
-def test_different_seeds_reach_the_same_lap_time(norisring_cl, tum_racecar):
+def test_far_and_full_seeds_reach_the_same_lap_time(norisring_cl, tum_racecar):
+    """A line weaving across the track, and the centerline with every state seeded (--seed full)."""
     track, base = norisring_cl
     half = 0.5 * (track.w_left_m + track.w_right_m) - 0.5 * tum_racecar.optimization_width_m
     mid = 0.5 * (track.w_left_m - track.w_right_m)
     seeds = {
-        "tum-raceline": (track.lines["tum-raceline"], "geometry"),
         "weave": (mid + 0.6 * half * np.sin(14 * np.pi * track.s_m / track.length_m), "geometry"),
         "cl, full seed": (np.zeros(track.n_points), "full"),
     }
@@ -166,3 +166,30 @@ def test_f1_and_roboracer_run(tum_track, tum_racecar, f1, roboracer, norisring_c
 def test_bad_options_raise_input_errors(tum_racecar):
     with pytest.raises(InputError, match="mintime: unknown option 'steps'"):
         SOLVER.solve(centerline(circle(30.0, 5.0, 5.0)), tum_racecar, {"steps": "3"})
+
+
+def test_cl_mc_and_expert_seeds_reach_the_same_lap_time(tum_racecar, tmp_path, monkeypatch):
+    """The study's three seeds on a real circuit, each through its own plugin: cl, mc, and gt
+    (the expert line built from the 2025 race telemetry, written as a dataset file and served
+    by the tum track plugin)."""
+    from racebench.dataset.build import BuildOptions, build_track, dataset_payload
+    from racebench.dataset.files import write_dataset
+    from racebench.plugins.telemetry.f1race import F1RaceLaps
+    from racebench.plugins.tracks.tum import TumTracks
+
+    source = F1RaceLaps()
+    track = TumTracks().load("Spielberg", 2.0)
+    build = build_track(source.session("Spielberg", source.default_location()), track, BuildOptions())
+    write_dataset("Spielberg", *dataset_payload(build, BuildOptions()), tmp_path)
+    monkeypatch.setenv("RACEBENCH_DATASET", str(tmp_path))
+    track = TumTracks().load("Spielberg", 2.0)
+    reg = load_registry()
+    laps, iterations = {}, {}
+    for name in ("cl", "mc", "gt"):
+        init = reg.initializers[name]
+        assert init.skip_reason(track, tum_racecar) is None, name
+        result = SOLVER.solve(init.generate(track, tum_racecar), tum_racecar, {"step_m": "12", "verify": "false"})
+        assert result.status == "ok", (name, result.message)
+        laps[name], iterations[name] = result.raceline.lap_time_s, result.iterations
+    assert max(laps.values()) < 1.005 * min(laps.values()), laps
+    assert len(set(iterations.values())) > 1  # the seed does reach IPOPT
