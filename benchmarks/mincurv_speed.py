@@ -19,19 +19,17 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import re
 import time
 from pathlib import Path
 
-import clarabel
-import cvxpy
 import numpy as np
 from rich.console import Console
 from rich.progress import Progress
 from scipy.spatial import cKDTree
 
 from racebench import mincurv as mc
+from racebench.harness.machine import machine_info
 from racebench.harness.plugins import load_registry
 from racebench.plugins.tracks.tum import database_dir
 from racebench.raceline import Raceline
@@ -125,16 +123,9 @@ def scaling(reg, name: str, steps, veh) -> list[dict]:
 
 
 def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{os.cpu_count()} cores ({cpu}), Python {platform.python_version()}, "
-            f"clarabel {clarabel.__version__}, cvxpy {cvxpy.__version__}")
+    info = machine_info()
+    return (f"{info['cpu_count']} cores ({info['cpu']}), Python {info['python']}, "
+            f"clarabel {info['version_clarabel']}, cvxpy {info['version_cvxpy']}")
 
 
 def render(rows, scale, scale_track, step, load_before, load_after) -> str:

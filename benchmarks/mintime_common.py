@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import platform
 import time
 from pathlib import Path
 
@@ -14,6 +13,7 @@ if "RACEBENCH_DATA" not in os.environ and (REPO.parent / "shared" / "data").is_d
     os.environ["RACEBENCH_DATA"] = str(REPO.parent / "shared" / "data")
 
 from racebench.export import write_trajectory_csv  # noqa: E402
+from racebench.harness.machine import machine_info  # noqa: E402
 from racebench.plugins.solvers.mintime import MintimeSolver  # noqa: E402
 from racebench.plugins.tracks.tum import TumTracks  # noqa: E402
 from racebench.raceline import Raceline  # noqa: E402
@@ -23,18 +23,9 @@ VEHICLES = REPO / "racebench" / "plugins" / "vehicles"
 
 
 def machine() -> str:
-    import casadi
-
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-            f"CasADi {casadi.__version__} (IPOPT 3.14.19, MUMPS)")
+    info = machine_info()
+    return (f"{info['cpu']}, {info['cpu_count']} cores, Python {info['python']}, "
+            f"CasADi {info['version_casadi']} (IPOPT 3.14.19, MUMPS)")
 
 
 def timed_run(track_name: str, vehicle: str, options: dict, seed: str = "cl", out_dir: Path | None = None) -> dict:

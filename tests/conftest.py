@@ -59,3 +59,24 @@ def f1():
 @pytest.fixture(scope="session")
 def roboracer():
     return load_vehicle(VEHICLES / "roboracer.toml")
+
+
+@pytest.fixture(scope="session")
+def tum_racecar():
+    """The reference implementation's parameter set (shared/reference/tum-mintime.md)."""
+    return load_vehicle(VEHICLES / "tum-racecar.toml")
+
+
+@pytest.fixture(scope="session")
+def tum_track(shared_data):
+    """load(name) → the TUM track on a 2 m grid (what the runner gives a solver by default), cached."""
+    from racebench.plugins.tracks.tum import TumTracks
+
+    cache: dict[str, Track] = {}
+
+    def load(name: str) -> Track:
+        if name not in cache:
+            cache[name] = TumTracks().load(name, 2.0)
+        return cache[name]
+
+    return load

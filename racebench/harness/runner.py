@@ -14,7 +14,6 @@ import time
 import traceback
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
-from pathlib import Path
 from typing import Callable, Iterable
 
 from racebench.errors import InputError, RacebenchError, SkipRun

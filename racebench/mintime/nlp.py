@@ -25,7 +25,6 @@ differentiate it (slow to build); ``mx`` differentiates the MX graph (slow to ev
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 

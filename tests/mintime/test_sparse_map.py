@@ -2,7 +2,6 @@
 
 import casadi as ca
 import numpy as np
-import pytest
 
 from racebench.mintime.config import parse_options
 from racebench.mintime.nlp import Transcription

@@ -13,7 +13,7 @@ from racebench.mintime.model import steady_state_lateral_accel, steady_state_spe
 from racebench.plugins.solvers.mintime import MintimeSolver
 from racebench.raceline import Raceline
 from racebench.track import Track
-from tests.mintime.helpers import circle, f1, roboracer, tum_racecar, tum_track  # noqa: F401 (fixtures)
+from tests.mintime.helpers import circle
 
 SOLVER = MintimeSolver()
 REFERENCE_SPIELBERG_S = 113.213  # TUM opt_mintime, same car, 3 m, shared/reference/tum-mintime.md

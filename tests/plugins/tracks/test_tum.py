@@ -1,6 +1,5 @@
 """TUM database tracks: loading, TUM's raceline as its own line, fetching from an archive."""
 
-import io
 import zipfile
 
 import numpy as np
