@@ -1,7 +1,7 @@
 """Speed levers of the ``mintime`` solver, one at a time, and solve-time growth with N.
 
     python benchmarks/mintime_levers.py [--track Spielberg] [--step 3] [--only NAME ...]
-    python benchmarks/mintime_levers.py --growth  [--steps 12 8 6 4.5 3 2]
+    python benchmarks/mintime_levers.py --growth  [--steps 12 8 6 4.5 3]
 
 Each lever changes ONE option against the default configuration (tum-racecar, centerline seed,
 ``--seed geometry``); every row is a whole run (track import → CSV export) on this machine.
@@ -79,7 +79,7 @@ def main():
     ap.add_argument("--cap-s", type=float, default=300.0,
                     help="IPOPT wall-time cap per lever run [s] (a capped row shows its status)")
     ap.add_argument("--growth", action="store_true", help="solve-time growth with the number of intervals")
-    ap.add_argument("--steps", nargs="*", type=float, default=[12, 8, 6, 4.5, 3, 2])
+    ap.add_argument("--steps", nargs="*", type=float, default=[12, 8, 6, 4.5, 3])
     ap.add_argument("--out", type=Path, default=Path("results/benchmarks"))
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
