@@ -8,6 +8,7 @@ from pathlib import Path
 
 import click
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -18,7 +19,7 @@ from racebench.harness.runner import AUTO_VEHICLE, TrackResolver, plan_runs, run
 from racebench.track import DEFAULT_STEP_M
 
 console = Console(width=None if sys.stdout.isatty() else 160)
-KINDS = ["initializers", "solvers", "tracks", "vehicles"]
+KINDS = ["initializers", "solvers", "tracks", "vehicles", "telemetry_sources"]
 
 
 class BenchGroup(click.Group):
@@ -50,7 +51,7 @@ def main():
 @main.command("list")
 @click.argument("kind", required=False, type=click.Choice(KINDS))
 def list_cmd(kind):
-    """List installed plugins: initializers, solvers, tracks or vehicles (default: all)."""
+    """List installed plugins: initializers, solvers, tracks, vehicles or telemetry_sources (default: all)."""
     reg = load_registry()
     for k in [kind] if kind else KINDS:
         table = Table(title=k, title_justify="left", show_lines=False)
@@ -63,15 +64,15 @@ def list_cmd(kind):
                 ns = name.split(":", 1)[0]
                 describe = getattr(reg.track_providers[ns], "describe", None)
                 table.add_row(name, reg.origin[("track_providers", ns)],
-                              describe(name.split(":", 1)[1]) if describe else "")
+                              escape(describe(name.split(":", 1)[1])) if describe else "")
             for ns, prov in reg.track_providers.items():
                 if hasattr(prov, "accepts"):
                     table.add_row(f"{ns}:<path>", reg.origin[("track_providers", ns)], "any file given by path")
         else:
             table_src = getattr(reg, k)
             for name, obj in table_src.items():
-                desc = getattr(obj, "description", "")
-                table.add_row(name, reg.origin[(k, name)], desc)
+                desc = escape(str(getattr(obj, "description", "")))  # plugin text, not markup
+                table.add_row(escape(name), reg.origin[(k, name)], desc)
         console.print(table)
     for name, why in reg.failed.items():
         console.print(f"[red]plugin '{name}' failed to load:[/] {why}", highlight=False)
@@ -165,7 +166,7 @@ def summary_table(rows: list[dict]) -> Table:
             _fmt(r.get("lap_time_s"), ".3f"),
         )
         if r["status"] in ("failed", "skipped") and r.get("message"):
-            notes.append(f"{r['status']}: {r['track']} · {r['initializer']} → {r['solver']}: {r['message']}")
+            notes.append(escape(f"{r['status']}: {r['track']} · {r['initializer']} → {r['solver']}: {r['message']}"))
     if notes:
         table.caption = "\n".join(dict.fromkeys(notes))
     return table

@@ -19,6 +19,9 @@ def test_list_shows_builtins_and_the_example_plugin():
     for name in ("cl", "gt", "tum-raceline", "qss", "builtin:roboracer-l", "f1", "roboracer", "shortest", "f1-lowdrag"):
         assert name in out, name
     assert "tum:Monza" in bench("list", "tracks").output
+    sources = bench("list", "telemetry_sources").output
+    for name in ("f1-race", "tracinginsights", "fastf1", "csv"):
+        assert name in sources, name
 
 
 def test_console_script_is_installed():
