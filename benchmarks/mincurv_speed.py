@@ -238,7 +238,7 @@ def main() -> None:
         args.write.write_text(re.sub(re.escape(START) + ".*?" + re.escape(END), lambda _: block, doc, flags=re.S))
         console.print(f"wrote {args.write}")
     if args.plot:
-        from racebench.lineplot import plot_lines
+        from racebench.harness.plots import plot_lines
 
         track = reg.track_providers["tum"].load(args.plot_track, args.step)
         d_mc = reg.initializers["mc"].generate(track, veh).d_m

@@ -2,7 +2,6 @@
 and on a small season folder made here (two drivers, gaps at the line)."""
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -11,15 +10,14 @@ import pytest
 from racebench.errors import InputError
 from racebench.plugins.telemetry.tracinginsights import TracingInsightsLaps
 
-DATA = Path(os.environ.get("RACEBENCH_DATA", Path(__file__).resolve().parents[4] / "shared" / "data"))
-TESTING = DATA / "telemetry" / "tracinginsights-2026-sakhir-testing"
 
-
-@pytest.mark.skipif(not TESTING.is_dir(), reason=f"needs {TESTING}")
-def test_the_testing_session():
+def test_the_testing_session(shared_data):
+    """Read in place from $RACEBENCH_DATA (the session's own files, never copied here)."""
     src = TracingInsightsLaps()
-    assert src.tracks(str(TESTING)) == ["Sakhir"]
-    ses = src.session("Sakhir", str(TESTING))
+    testing = shared_data / "telemetry" / "tracinginsights-2026-sakhir-testing"
+    assert src.default_location() == str(testing)
+    assert src.tracks(str(testing)) == ["Sakhir"]
+    ses = src.session("Sakhir", str(testing))
     assert ses.session == "Practice 1" and ses.season == 2026 and ses.units_m == 0.1
     assert "used its only session 'Practice 1'" in ses.notes[0]
     t = ses.timing

@@ -1,8 +1,8 @@
-"""The PNG line plot helper."""
+"""PNG plots."""
 
 import numpy as np
 
-from racebench.lineplot import plot_lines
+from racebench.harness.plots import plot_lines
 from racebench.track import Track
 
 
