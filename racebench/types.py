@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
+from racebench.options import Option
 from racebench.raceline import Raceline
 from racebench.track import Track
 from racebench.vehicle import Vehicle
@@ -16,12 +17,17 @@ class Initializer(Protocol):
 
     name: str
     description: str
+    options: tuple[Option, ...]
+    """The options it takes (``-o <name>.<key>=<value>``); ``()`` for none."""
 
     def skip_reason(self, track: Track, vehicle: Vehicle) -> str | None:
         """Why this initializer declines the combination, or None to run it."""
 
-    def generate(self, track: Track, vehicle: Vehicle) -> Raceline:
-        """The seed line on ``track``'s grid. Its wall time is recorded as generation time."""
+    def generate(self, track: Track, vehicle: Vehicle, options: dict[str, Any]) -> Raceline:
+        """The seed line on ``track``'s grid. Its wall time is recorded as generation time.
+
+        ``options`` holds a typed value for each of its declared options, defaults filled in.
+        """
 
 
 @dataclass
@@ -48,12 +54,14 @@ class Solver(Protocol):
 
     name: str
     description: str
+    options: tuple[Option, ...]
+    """The options it takes (``-o <name>.<key>=<value>``); ``()`` for none."""
 
     def skip_reason(self, track: Track, vehicle: Vehicle, initializer: str) -> str | None:
         """Why this solver declines the combination, or None to run it."""
 
-    def solve(self, seed: Raceline, vehicle: Vehicle, options: dict[str, str]) -> SolverResult:
-        """Solve from ``seed``. ``options`` are the user's ``--option key=value`` pairs."""
+    def solve(self, seed: Raceline, vehicle: Vehicle, options: dict[str, Any]) -> SolverResult:
+        """Solve from ``seed``; ``options`` as for :meth:`Initializer.generate`."""
 
 
 @runtime_checkable

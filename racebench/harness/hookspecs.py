@@ -46,3 +46,22 @@ def racebench_vehicles() -> list:
 @hookspec
 def racebench_telemetry_sources() -> list:
     """Return telemetry sources for the expert-raceline dataset (see racebench.dataset)."""
+
+
+@hookspec
+def racebench_commands() -> list:
+    """Return :class:`click.Command` objects (or groups) to add to the ``bench`` command line.
+
+    Built-in commands that live beside their library (``bench dataset``, ``bench train``,
+    ``bench stream``) come in through this hook too; two commands with one name are an error.
+    """
+
+
+@hookspec
+def racebench_run_finished(record, store_root) -> None:
+    """Called in the driver process after each run's files are written (ok, failed, skipped).
+
+    ``record`` is the :class:`racebench.harness.records.RunRecord`; ``store_root`` the run
+    folder (its line is ``store_root / record.line_file`` when the run produced one). A bridge
+    can publish the new line from here. An exception raised here is reported, never fatal.
+    """
