@@ -21,9 +21,9 @@ from racebench.dataset.build import BuildOptions, build_track, dataset_payload
 from racebench.dataset.cleaning import raw_fix_mask
 from racebench.dataset.files import load_expert_line, write_dataset
 from racebench.dataset.quality import markdown_table
-from racebench.dataset.sources import resolve_source, telemetry_sources
+from racebench.dataset.sources import resolve_source
 from racebench.harness.plugins import load_registry
-from racebench.plugins.solvers.qss import solve_qss
+from racebench.qss import solve_qss
 from racebench.plugins.tracks.tum import TumTracks
 from racebench.raceline import Raceline
 
@@ -54,13 +54,13 @@ def main() -> None:
     ap.add_argument("--tracks", default="all")
     args = ap.parse_args()
     out = args.out or tempfile.mkdtemp(prefix="expert-dataset-")
-    sources = telemetry_sources()
+    sources = load_registry().telemetry_sources
     src, loc = resolve_source("f1-race", sources)
     names = src.tracks(loc) if args.tracks == "all" else args.tracks.split(",")
     tum = TumTracks()
     reg = load_registry()
     vehicle = reg.vehicles["f1"]
-    base = BuildOptions(compare_mc_initializer=False)
+    base = BuildOptions()
     variants = {
         "default (raw, free σ, auto loss)": base,
         "all points (keep=all)": replace(base, keep="all"),

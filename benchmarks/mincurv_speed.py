@@ -31,9 +31,10 @@ from scipy.spatial import cKDTree
 from racebench import mincurv as mc
 from racebench.harness.machine import machine_info
 from racebench.harness.plugins import load_registry
-from racebench.plugins.tracks.tum import database_dir
+from racebench.tumdb import database_dir
 from racebench.raceline import Raceline
 from racebench.track import read_numeric_csv
+from racebench.options import resolve
 
 START, END = "<!-- mincurv-benchmark:start -->", "<!-- mincurv-benchmark:end -->"
 console = Console(stderr=True)
@@ -79,7 +80,7 @@ def track_row(reg, name: str, step: float, veh) -> dict:
     _, t_cvx_cold = timed(mc.min_curvature, track, veh.optimization_width_m, backend="cvxpy")
     cvx, t_cvx_warm = timed(mc.min_curvature, track, veh.optimization_width_m, backend="cvxpy")
     t_cvx_warm = min(t_cvx_warm, timed(mc.min_curvature, track, veh.optimization_width_m, backend="cvxpy")[1])
-    lap = {k: qss.solve(Raceline(track, d), veh, {}).raceline.lap_time_s
+    lap = {k: qss.solve(Raceline(track, d), veh, resolve(qss, {})).raceline.lap_time_s
            for k, d in (("mc", seed.d_m), ("tum", track.lines["tum-raceline"]), ("cl", np.zeros(track.n_points)))}
 
     # quality inside TUM's own limits

@@ -13,7 +13,7 @@ from rich.console import Console
 from rich.table import Table
 
 from racebench.harness.machine import machine_info
-from racebench.plugins.solvers.qss import solve_qss
+from racebench.qss import solve_qss
 from racebench.plugins.tracks.tum import TumTracks
 from racebench.raceline import Raceline
 from racebench.vehicle import load_vehicle

@@ -158,3 +158,13 @@ def _number_or_text(text: Any) -> Any:
         except ValueError:
             pass
     return text
+
+
+def resolve(plugin, given: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """A plugin's options as it receives them: defaults, updated with ``given`` (key → text),
+    parsed against its schema. For calling a plugin directly, as the harness does."""
+    schema = tuple(getattr(plugin, "options", ()))
+    values = defaults(schema)
+    for key, value in parse_plugin_options(getattr(plugin, "name", "plugin"), schema, given or {}).items():
+        values[key] = {**values[key], **value} if isinstance(value, dict) else value
+    return values

@@ -47,7 +47,8 @@ class BuildOptions:
     rules: SelectionRules = SelectionRules()
     driver: str | None = None
     session: str = "Race"
-    compare_mc_initializer: bool = True
+    mc_width_m: float | None = None
+    """Vehicle width of the min-curvature line the quality table compares with (None: TUM's line)."""
 
 
 @dataclass
@@ -187,7 +188,7 @@ def _register_with_outliers(ref, pts, laps, sel, session, track, options, warnin
 def _quality(track: Track, sel: Selection, candidates: dict[str, Candidate], chosen: str,
              options: BuildOptions) -> dict:
     best = candidates[chosen]
-    mc, mc_source = mc_line(track, options.compare_mc_initializer)
+    mc, mc_source = mc_line(track, options.mc_width_m)
     m = best.average.measured
     rmse_cl, mae_cl = line_errors(best.average.d_m[m], 0.0)
     rmse_mc, mae_mc = line_errors(best.average.d_m[m], mc[m]) if mc is not None else (None, None)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from racebench.errors import RacebenchError
 from racebench.track import Track
 
 STUDY_TABLE_I = {
@@ -38,24 +39,21 @@ def line_errors(d_m: np.ndarray, ref_m: np.ndarray) -> tuple[float, float]:
     return float(np.sqrt(np.mean(diff ** 2))), float(np.mean(np.abs(diff)))
 
 
-def mc_line(track: Track, use_initializer: bool = True) -> tuple[np.ndarray | None, str]:
+def mc_line(track: Track, width_m: float | None = None) -> tuple[np.ndarray | None, str]:
     """The minimum-curvature line to compare with, and what it is.
 
-    The ``mc`` initializer where one is registered (racebench's own min-curvature solver),
-    else TUM's published min-curvature raceline that comes with the track.
+    racebench's own minimum-curvature line for a vehicle of ``width_m`` (the ``mc`` seed's
+    settings) when a width is given, else TUM's published min-curvature raceline that comes
+    with the track.
     """
     note = ""
-    if use_initializer:
-        from racebench.harness.plugins import load_registry
+    if width_m is not None:
+        from racebench.mincurv import min_curvature
 
-        reg = load_registry()
-        init, vehicle = reg.initializers.get("mc"), reg.vehicles.get(track.vehicle)
-        if init is not None and vehicle is not None:
-            try:
-                if init.skip_reason(track, vehicle) is None:
-                    return init.generate(track, vehicle).d_m, "mc initializer (racebench min-curvature)"
-            except Exception as exc:  # a failing solver must not stop the dataset build
-                note = f"; mc initializer failed: {type(exc).__name__}: {exc}"
+        try:
+            return min_curvature(track, width_m).d_m, "mc (racebench min-curvature)"
+        except RacebenchError as exc:  # a failing solve must not stop the dataset build
+            note = f"; mc failed: {exc}"
     if "tum-raceline" in track.lines:
         return track.lines["tum-raceline"], "tum-raceline (TUM's published min-curvature line)" + note
     return None, "none" + note

@@ -76,13 +76,6 @@ def resolve_source(spec: str, sources: dict[str, object]) -> tuple[TelemetrySour
     return source, location
 
 
-def telemetry_sources() -> dict[str, TelemetrySource]:
-    """All registered telemetry sources by name (built-in and third-party plugins)."""
-    from racebench.harness.plugins import load_registry
-
-    return load_registry().telemetry_sources
-
-
 def read_json(path: Path | str):
     """Parse a JSON file; a missing, unreadable or truncated file is an InputError naming it."""
     path = Path(path)

@@ -1,7 +1,12 @@
-"""The ``bench`` command line."""
+"""The ``bench`` command line.
+
+Exit codes: 0 every run ok or skipped; 1 some run failed; 2 bad input (one ``error:`` line, before
+anything runs); 130 interrupted (finished runs are kept: ``--resume`` continues).
+"""
 
 from __future__ import annotations
 
+import functools
 import sys
 from datetime import datetime
 from pathlib import Path
@@ -12,25 +17,40 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from racebench.errors import RacebenchError
+from racebench.errors import InputError, RacebenchError
+from racebench.harness.planning import AUTO_VEHICLE, TrackResolver, plan_runs
 from racebench.harness.plugins import load_registry
+from racebench.harness.records import Status
 from racebench.harness.results import ResultStore
-from racebench.harness.runner import AUTO_VEHICLE, TrackResolver, plan_runs, run_plan
+from racebench.harness.runner import run_plan
 from racebench.track import DEFAULT_STEP_M
 
 console = Console(width=None if sys.stdout.isatty() else 160)
-KINDS = ["initializers", "solvers", "tracks", "vehicles", "telemetry_sources"]
+KINDS = ["initializers", "solvers", "tracks", "vehicles", "telemetry_sources", "commands"]
+EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 1, 2, 130
+
+
+@functools.cache
+def registry():
+    """The plugins of this process, loaded once."""
+    return load_registry()
 
 
 class BenchGroup(click.Group):
-    """Reports racebench's own errors as one line instead of a traceback."""
+    """Adds the commands of plugins; reports racebench's own errors as one line (exit 2)."""
+
+    def list_commands(self, ctx):
+        return sorted(set(super().list_commands(ctx)) | set(registry().commands))
+
+    def get_command(self, ctx, name):
+        return super().get_command(ctx, name) or registry().commands.get(name)
 
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
         except RacebenchError as exc:
             click.echo(click.style("error:", fg="red", bold=True) + f" {exc}", err=True)
-            sys.exit(2)
+            sys.exit(EXIT_USAGE)
 
 
 @click.group(cls=BenchGroup)
@@ -50,9 +70,10 @@ def main():
 # ---------------------------------------------------------------------------- list
 @main.command("list")
 @click.argument("kind", required=False, type=click.Choice(KINDS))
-def list_cmd(kind):
-    """List installed plugins: initializers, solvers, tracks, vehicles or telemetry_sources (default: all)."""
-    reg = load_registry()
+@click.option("--options", "with_options", is_flag=True, help="Also list each initializer's and solver's options.")
+def list_cmd(kind, with_options):
+    """List installed plugins: initializers, solvers, tracks, vehicles, telemetry_sources, commands."""
+    reg = registry()
     for k in [kind] if kind else KINDS:
         table = Table(title=k, title_justify="left", show_lines=False)
         table.add_column("name", style="bold cyan")
@@ -69,13 +90,40 @@ def list_cmd(kind):
                 if hasattr(prov, "accepts"):
                     table.add_row(f"{ns}:<path>", reg.origin[("track_providers", ns)], "any file given by path")
         else:
-            table_src = getattr(reg, k)
-            for name, obj in table_src.items():
-                desc = escape(str(getattr(obj, "description", "")))  # plugin text, not markup
-                table.add_row(escape(name), reg.origin[(k, name)], desc)
+            for name, obj in getattr(reg, k).items():
+                desc = getattr(obj, "help", None) if k == "commands" else getattr(obj, "description", "")
+                table.add_row(escape(name), reg.origin[(k, name)], escape(str(desc or "").split("\n")[0]))
         console.print(table)
+        if with_options and k in ("initializers", "solvers"):
+            for name, obj in getattr(reg, k).items():
+                if getattr(obj, "options", ()):
+                    console.print(options_table(name, obj.options))
     for name, why in reg.failed.items():
-        console.print(f"[red]plugin '{name}' failed to load:[/] {why}", highlight=False)
+        console.print(f"[red]plugin '{escape(name)}' failed to load:[/] {escape(why)}", highlight=False)
+
+
+@main.command("options")
+@click.argument("name")
+def options_cmd(name):
+    """The options of an initializer or solver (``-o NAME.KEY=VALUE``)."""
+    reg = registry()
+    found = [obj for kind in ("initializers", "solvers") for n, obj in getattr(reg, kind).items() if n == name]
+    if not found:
+        reg.get("solvers" if name in reg.solvers else "initializers", name)  # raises with a suggestion
+    for obj in found:
+        if obj.options:
+            console.print(options_table(name, obj.options))
+        else:
+            console.print(f"{name} takes no options")
+
+
+def options_table(name: str, options) -> Table:
+    table = Table(title=f"{name} options (-o {name}.KEY=VALUE)", title_justify="left")
+    for col in ("key", "values", "default", "help"):
+        table.add_column(col, overflow="fold")
+    for o in options:
+        table.add_row(o.name, o.describe(), "(auto)" if o.default is None else str(o.default), escape(o.help))
+    return table
 
 
 # ---------------------------------------------------------------------------- run
@@ -83,10 +131,15 @@ def _parse_options(pairs: tuple[str, ...]) -> dict[str, str]:
     out = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
-        if not sep or not key:
+        if not sep or not key.strip():
             raise click.BadParameter(f"expected key=value, got {pair!r}", param_hint="--option")
         out[key.strip()] = value.strip()
     return out
+
+
+PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", "vehicles": "vehicles",
+             "step_m": "step_m", "repeat": "repeat", "seed_mode": "options", "option_pairs": "options"}
+"""Options of ``bench run`` that define a plan (a resume must not contradict them)."""
 
 
 @main.command()
@@ -101,43 +154,81 @@ def _parse_options(pairs: tuple[str, ...]) -> dict[str, str]:
               help="Arc-length step of the track grid [m] (RoboRacer tracks use ≤ 0.1 m).")
 @click.option("--repeat", type=click.IntRange(1), default=1, show_default=True, help="Repetitions of each run.")
 @click.option("--seed", "seed_mode", default=None, help="How a solver uses the seed (mintime: geometry|full).")
-@click.option("--option", "-o", "option_pairs", multiple=True, metavar="KEY=VALUE",
-              help="Solver option, repeatable (e.g. -o max_iter=500).")
+@click.option("--option", "-o", "option_pairs", multiple=True, metavar="[PLUGIN.]KEY=VALUE",
+              help="Plugin option, repeatable (e.g. -o mintime.max_iter=500); 'bench options NAME' lists them.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("results"),
               show_default=True, help="Output folder.")
 @click.option("--name", "run_name", default=None, help="Run name (sub-folder of --out). Default: a timestamp.")
-@click.option("--resume", is_flag=True, help="Continue a run: skip runs already done (default: latest run).")
-def run(inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, option_pairs, out_dir, run_name, resume):
-    """Run the cross product tracks × vehicles × initializers × solvers and record every run."""
-    reg = load_registry()
+@click.option("--resume", is_flag=True,
+              help="Finish a run folder's stored plan (default: the latest run); failed runs are retried.")
+@click.pass_context
+def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, option_pairs, out_dir, run_name, resume):
+    """Run the cross product tracks × vehicles × initializers × solvers and record every run.
+
+    Exit codes: 0 all ok or skipped, 1 some run failed, 2 bad input, 130 interrupted.
+    """
+    reg = registry()
     for name, why in reg.failed.items():
-        console.print(f"[yellow]plugin '{name}' failed to load and is left out:[/] {why}", highlight=False)
-    options = _parse_options(option_pairs)
+        console.print(f"[yellow]plugin '{escape(name)}' failed to load and is left out:[/] {escape(why)}", highlight=False)
+    args = dict(inits=inits, solvers=solvers, tracks=tracks, vehicles=vehicles, step_m=step_m, repeat=repeat,
+                options=_parse_options(option_pairs))
     if seed_mode:
-        options["seed"] = seed_mode
-    resolver = TrackResolver(reg)
-    plan = plan_runs(reg, resolver, tracks=tracks, initializers=inits, solvers=solvers, vehicles=vehicles,
-                     repetitions=repeat, step_m=step_m, options=options)
+        args["options"]["seed"] = seed_mode
     run_name = run_name or (_latest_run(out_dir) if resume else None) or datetime.now().strftime("run-%Y%m%d-%H%M%S")
     store = ResultStore(out_dir / run_name)
-    if not resume and store.rows():
-        raise RacebenchError(f"{store.root} already holds {len(store.rows())} runs: use --resume or another --name")
-    console.print(f"[bold]{len(plan.specs)} runs[/] → {store.root}")
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=console, transient=False) as progress:
-        task = progress.add_task("starting", total=len(plan.specs))
-
-        def on_progress(spec, row):
-            if row is None:
-                progress.update(task, description=f"{spec.track} · {spec.initializer} → {spec.solver}")
-            else:
-                progress.advance(task)
-
-        rows = run_plan(plan, reg, store, run_name=run_name, resume=resume, resolver=resolver,
-                        on_progress=on_progress)
-    console.print(summary_table(rows))
-    counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "failed", "skipped", "resumed")}
+    stored = store.read_plan() if resume else None
+    if resume and stored is not None:
+        given = [p for p in PLAN_ARGS if ctx.get_parameter_source(p) == click.core.ParameterSource.COMMANDLINE]
+        args = _resume_args(stored, args, given, store.root)
+    resolver = TrackResolver(reg)
+    plan = plan_runs(reg, resolver, tracks=args["tracks"], initializers=args["inits"], solvers=args["solvers"],
+                     vehicles=args["vehicles"], repetitions=args["repeat"], step_m=args["step_m"],
+                     options=args["options"])
+    for notice in plan.notices:
+        console.print(f"[yellow]notice:[/] {escape(notice)}", highlight=False)
+    with store.lock():
+        if not resume and store.rows():
+            raise RacebenchError(f"{store.root} already holds {len(store.rows())} runs: use --resume or another --name")
+        if stored is None:
+            store.write_plan({"command": {k: v for k, v in args.items()}, "keys": plan.keys})
+        console.print(f"[bold]{len(plan.items)} runs[/] → {store.root}")
+        records = []
+        try:
+            with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                          console=console, transient=False) as progress:
+                task = progress.add_task("starting", total=len(plan.items))
+                records = run_plan(
+                    plan, reg, store, run_name=run_name, resume=resume,
+                    on_start=lambda spec: progress.update(
+                        task, description=f"{spec.track} · {spec.initializer} → {spec.solver}"),
+                    on_done=lambda rec: progress.advance(task),
+                )
+        except KeyboardInterrupt:
+            done = len(store.done_keys())
+            console.print(f"[yellow]interrupted:[/] {done} of {len(plan.items)} runs are done and kept in {store.root}; "
+                          f"continue with: bench run --resume --out {out_dir} --name {run_name}")
+            sys.exit(EXIT_INTERRUPTED)
+    for warning in reg.warnings:
+        console.print(f"[yellow]warning:[/] {escape(warning)}", highlight=False)
+    console.print(summary_table(records))
+    counts = {s: sum(r.shown_status == s for r in records) for s in ("ok", "failed", "skipped", "resumed")}
     console.print(", ".join(f"{n} {s}" for s, n in counts.items() if n) + f"; results: {store.table_path}")
+    if any(r.status == Status.FAILED for r in records):
+        sys.exit(EXIT_FAILED)
+
+
+def _resume_args(stored: dict, args: dict, given: list[str], root: Path) -> dict:
+    """The stored plan's arguments; a given argument that contradicts it is refused."""
+    plan = dict(stored["command"])
+    for param in given:
+        key = {"option_pairs": "options", "seed_mode": "options"}.get(param, param)
+        mine, theirs = args[key], plan.get(key)
+        if key == "options":
+            mine, theirs = {k: str(v) for k, v in mine.items()}, {k: str(v) for k, v in (theirs or {}).items()}
+        if mine != theirs:
+            raise InputError(f"--resume: {root} holds the plan {key}={theirs!r}, not {mine!r} "
+                             f"(leave the argument out to finish the stored plan, or use another --name)")
+    return plan
 
 
 def _latest_run(out_dir: Path) -> str | None:
@@ -149,24 +240,24 @@ def _fmt(value, fmt: str) -> str:
     return "" if value is None or value != value else format(value, fmt)
 
 
-def summary_table(rows: list[dict]) -> Table:
+def summary_table(records) -> Table:
     """One line per run; the reasons of skipped and failed runs go in the caption."""
     table = Table(title="summary", title_justify="left", caption_justify="left")
     for col, justify in [("track", "left"), ("vehicle", "left"), ("init", "left"), ("solver", "left"),
-                         ("status", "left"), ("iter", "right"), ("init [s]", "right"), ("solve [s]", "right"),
-                         ("lap [s]", "right")]:
+                         ("rep", "right"), ("status", "left"), ("iter", "right"), ("init [s]", "right"),
+                         ("solve [s]", "right"), ("lap [s]", "right")]:
         table.add_column(col, justify=justify, no_wrap=True)
     style = {"ok": "green", "failed": "red", "skipped": "yellow", "resumed": "dim"}
     notes = []
-    for r in rows:
+    for r in records:
+        status = r.shown_status
         table.add_row(
-            r["track"], r["vehicle"], r["initializer"], r["solver"],
-            f"[{style.get(r['status'], '')}]{r['status']}[/]", _fmt(r.get("iterations"), "d"),
-            _fmt(r.get("init_time_s"), ".3f"), _fmt(r.get("solve_time_s"), ".3f"),
-            _fmt(r.get("lap_time_s"), ".3f"),
+            r.track, r.vehicle, r.initializer, r.solver, str(r.repetition),
+            f"[{style.get(status, '')}]{status}[/]", _fmt(r.iterations, "d"),
+            _fmt(r.init_time_s, ".3f"), _fmt(r.solve_time_s, ".3f"), _fmt(r.lap_time_s, ".3f"),
         )
-        if r["status"] in ("failed", "skipped") and r.get("message"):
-            notes.append(escape(f"{r['status']}: {r['track']} · {r['initializer']} → {r['solver']}: {r['message']}"))
+        if r.status in (Status.FAILED, Status.SKIPPED) and r.message:
+            notes.append(escape(f"{r.status}: {r.track} · {r.initializer} → {r.solver}: {r.message}"))
     if notes:
         table.caption = "\n".join(dict.fromkeys(notes))
     return table
@@ -191,6 +282,11 @@ def report(run_dir, baseline, plots):
     frame = pd.DataFrame(store.rows())
     if frame.empty:
         raise RacebenchError(f"{run_dir}: no runs recorded")
+    counts = frame.status.value_counts()
+    if not counts.get("ok", 0):
+        console.print(f"{run_dir}: " + ", ".join(f"{n} {s}" for s, n in counts.items())
+                      + "; no ok runs, so nothing to compare")
+        return
     summary = summarize(frame)
     table = Table(title=f"{run_dir}: mean ± std over ok runs", title_justify="left")
     for col in ["solver", "vehicle", "init", "ok", "failed", "skipped", "iterations", "solve [s]", "lap [s]"]:
@@ -206,12 +302,16 @@ def report(run_dir, baseline, plots):
         tests = paired_tests(frame, metric, baseline)
         if tests.empty:
             continue
-        t = Table(title=f"{metric}: paired against '{baseline}' (one pair per track)", title_justify="left")
-        for col in ["solver", "init", "pairs", baseline, "init mean", "change", "p (Wilcoxon)", "p (t-test)"]:
+        t = Table(title=f"{metric}: paired against '{baseline}' (one pair per track, within solver, its "
+                        f"options, vehicle and grid step)", title_justify="left")
+        for col in ["solver", "options", "vehicle", "step", "init", "pairs", baseline, "init mean", "change",
+                    "p (Wilcoxon)", "p (t-test)"]:
             t.add_column(col, no_wrap=True)
         for _, r in tests.iterrows():
-            t.add_row(r.solver, r.initializer, str(r.pairs), f"{r.mean_baseline:.4g}", f"{r['mean']:.4g}",
-                      f"{100 * r.rel_change:+.1f} %", _fmt(r.p_wilcoxon, ".3g"), _fmt(r.p_ttest, ".3g"))
+            opts = "" if r.solver_options in ("", "{}") else r.solver_options
+            t.add_row(r.solver, escape(opts), r.vehicle, _fmt(r.step_m, "g"), r.initializer, str(r.pairs),
+                      f"{r.mean_baseline:.4g}", f"{r['mean']:.4g}", f"{100 * r.rel_change:+.1f} %",
+                      _fmt(r.p_wilcoxon, ".3g"), _fmt(r.p_ttest, ".3g"))
         console.print(t)
     if plots:
         written = write_run_plots(store, frame)
@@ -260,8 +360,7 @@ def show_track(name, step_m, out_path):
     """A track with its borders, reference line and the lines that come with it."""
     from racebench.harness.plots import plot_track
 
-    reg = load_registry()
-    resolver = TrackResolver(reg)
+    resolver = TrackResolver(registry())
     spec = resolver.canonical(name)
     track = resolver.load(spec, step_m)
     out_path = out_path or Path("results") / f"track-{spec.replace(':', '-').replace('/', '_')}.png"
@@ -282,18 +381,12 @@ def tracks():
               help="Target folder (default: the user cache, where the tum plugin looks).")
 def tracks_fetch(database, source, dest):
     """Download the TUM racetrack database (from its public GitHub repository)."""
-    from racebench.plugins.tracks.tum import TUM_ARCHIVE_URL, fetch_database
+    from racebench.tumdb import TUM_ARCHIVE_URL, fetch_database
 
     with console.status(f"fetching {source or TUM_ARCHIVE_URL}"):
         folder = fetch_database(source or TUM_ARCHIVE_URL, dest)
     n = len(list((folder / "tracks").glob("*.csv")))
     console.print(f"{n} tracks → {folder}")
-
-
-# ---------------------------------------------------------------------------- dataset
-from racebench.dataset.cli import dataset  # noqa: E402  (a command group of its own module)
-
-main.add_command(dataset)
 
 
 if __name__ == "__main__":

@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import importlib
+import inspect
+import re
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 from pathlib import Path
+from typing import Any
 
 import pluggy
 
 from racebench.errors import InputError, PluginError
 from racebench.harness import hookspecs
+from racebench.options import Option
 from racebench.types import Initializer, Solver, TrackProvider
 from racebench.vehicle import Vehicle, load_vehicle
 
@@ -29,6 +33,7 @@ BUILTIN_PLUGINS: dict[str, str] = {
     "solvers.mincurv": "racebench.plugins.solvers.mincurv",
     "solvers.mintime": "racebench.plugins.solvers.mintime",
     "telemetry.builtin": "racebench.plugins.telemetry.builtin",
+    "commands.dataset": "racebench.plugins.commands.dataset",
 }
 """Built-in plugin name → module. Loaded exactly like third-party entry points."""
 
@@ -42,17 +47,27 @@ class Registry:
     track_providers: dict[str, TrackProvider] = field(default_factory=dict)
     vehicles: dict[str, Vehicle] = field(default_factory=dict)
     telemetry_sources: dict[str, object] = field(default_factory=dict)
+    commands: dict[str, Any] = field(default_factory=dict)
+    """``bench`` sub-commands from plugins (click commands), by name."""
     origin: dict[tuple[str, str], str] = field(default_factory=dict)
     """(kind, name) → the plugin that registered it."""
     failed: dict[str, str] = field(default_factory=dict)
-    """Plugin name → why it could not be loaded."""
+    """Plugin name → why it (or an object it offers) could not be loaded."""
     third_party: set[str] = field(default_factory=set)
+    pm: pluggy.PluginManager | None = field(default=None, repr=False)
+    warnings: list[str] = field(default_factory=list)
+    loaded_tracks: dict = field(default_factory=dict, repr=False)
+    """(track spec, step) → Track, shared by the resolvers of this registry."""
 
     def get(self, kind: str, name: str):
         table = getattr(self, kind)
         if name not in table:
-            known = ", ".join(sorted(table)) or "none"
-            raise InputError(f"unknown {kind.rstrip('s').replace('_', ' ')} '{name}' (known: {known})")
+            import difflib
+
+            what = kind.rstrip('s').replace('_', ' ')
+            close = difflib.get_close_matches(name, list(table), n=1)
+            hint = f"; did you mean {close[0]}?" if close else ""
+            raise InputError(f"unknown {what} '{name}' (known: {', '.join(sorted(table)) or 'none'}){hint}")
         return table[name]
 
     def vehicle(self, spec: str) -> Vehicle:
@@ -72,24 +87,35 @@ def make_plugin_manager(extra_plugins: dict[str, object] | None = None) -> tuple
         sources.append((ep.name, ep.value, ep.load))
     for name, _where, load in sources:
         try:
-            pm.register(load(), name=name)
+            _register(pm, load(), name)
         except Exception as exc:  # a broken plugin must not take the others down
             failed[name] = f"{type(exc).__name__}: {exc}"
     for name, plugin in (extra_plugins or {}).items():
-        pm.register(plugin, name=name)
+        _register(pm, plugin, name)
     return pm, failed
+
+
+def _register(pm: pluggy.PluginManager, plugin, name: str) -> None:
+    """Register, and refuse a plugin with a hook function no spec knows (a misspelled hook)."""
+    pm.register(plugin, name=name)
+    try:
+        pm.check_pending()
+    except pluggy.PluginValidationError as exc:
+        pm.unregister(name=name)
+        raise PluginError(f"unknown hook: {exc} (see racebench/harness/hookspecs.py)") from None
 
 
 def load_registry(extra_plugins: dict[str, object] | None = None) -> Registry:
     """Collect the objects of all plugins; a name registered twice is an error naming both."""
     pm, failed = make_plugin_manager(extra_plugins)
-    reg = Registry(failed=failed)
+    reg = Registry(failed=failed, pm=pm)
     kinds = {
         "initializers": pm.hook.racebench_initializers,
         "solvers": pm.hook.racebench_solvers,
         "track_providers": pm.hook.racebench_track_providers,
         "vehicles": pm.hook.racebench_vehicles,
         "telemetry_sources": pm.hook.racebench_telemetry_sources,
+        "commands": pm.hook.racebench_commands,
     }
     for kind, hook in kinds.items():
         table = getattr(reg, kind)
@@ -105,6 +131,10 @@ def load_registry(extra_plugins: dict[str, object] | None = None) -> Registry:
                 reg.failed[plugin_name] = f"{type(exc).__name__}: {exc}"
                 continue
             for item in items:
+                problem = contract_problem(kind, item)
+                if problem:
+                    reg.failed[plugin_name] = problem
+                    continue
                 name = item.namespace if kind == "track_providers" else item.name
                 if name in table:
                     other = reg.origin[(kind, name)]
@@ -115,3 +145,46 @@ def load_registry(extra_plugins: dict[str, object] | None = None) -> Registry:
                 table[name] = item
                 reg.origin[(kind, name)] = plugin_name
     return reg
+
+
+NAME_PATTERN = re.compile(r"^[a-z0-9][a-z0-9_.+-]*$", re.IGNORECASE)
+
+_REQUIRED = {
+    "initializers": {"skip_reason": 2, "generate": 3},
+    "solvers": {"skip_reason": 3, "solve": 3},
+    "track_providers": {"names": 0, "load": 2},
+    "telemetry_sources": {},
+    "vehicles": {},
+    "commands": {},
+}
+"""Methods each kind of object must have, with the number of arguments they take."""
+
+
+def contract_problem(kind: str, obj) -> str | None:
+    """Why ``obj`` does not fulfil its kind's Protocol (:mod:`racebench.types`), or None."""
+    what = kind.rstrip("s").replace("_", " ")
+    if kind == "commands":
+        import click
+
+        return None if isinstance(obj, click.Command) and obj.name else f"command {obj!r} is not a named click command"
+    attr = "namespace" if kind == "track_providers" else "name"
+    name = getattr(obj, attr, None)
+    if not isinstance(name, str) or not NAME_PATTERN.match(name):
+        return f"{what} {obj!r}: '{attr}' must be a name of letters, digits, '_.+-' (got {name!r})"
+    if kind in ("initializers", "solvers"):
+        if not isinstance(getattr(obj, "description", None), str):
+            return f"{what} '{name}': 'description' must be a string"
+        options = getattr(obj, "options", ())
+        if not isinstance(options, (tuple, list)) or not all(isinstance(o, Option) for o in options):
+            return f"{what} '{name}': 'options' must be a tuple of racebench.options.Option"
+    for method, n_args in _REQUIRED[kind].items():
+        fn = getattr(obj, method, None)
+        if not callable(fn):
+            return f"{what} '{name}' has no method {method}()"
+        try:
+            inspect.signature(fn).bind(*range(n_args))
+        except TypeError:
+            return f"{what} '{name}': {method}() must take {n_args} arguments"
+        except ValueError:  # no signature (a builtin): nothing to check
+            pass
+    return None

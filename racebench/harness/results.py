@@ -8,15 +8,22 @@ Layout of ``<out>/<run-name>/``::
     lines/<key>.csv        the same line in the common race-trajectory CSV layout of TUM's
                            traj_race_cl.csv (``racebench.export``: s_m; x_m; y_m; psi_rad;
                            kappa_radpm; vx_mps; ax_mps2, closed lap, ψ = 0 north)
+    lines/<key>.seed.parquet  the seed line the solver started from (s_m, x_m, y_m, d_m, ...)
     history/<key>.parquet  per-iteration convergence (iteration, objective, inf_pr, inf_du)
-    results.parquet        all rows as one table (rebuilt atomically after every run)
+    results.parquet        all rows as one table (rebuilt atomically once per batch)
+    plan.json              what the command asked for: ``--resume`` finishes exactly that plan
 
 Every file is written to a temporary name and moved into place with ``os.replace``, so a crash
-or Ctrl-C leaves either the old file or the new one, never half of one.
+or Ctrl-C leaves either the old file or the new one, never half of one. Files get the usual
+permissions (0666 less the umask), so a lab's shared results folder stays readable.
+One ``bench run`` at a time holds a folder (:meth:`ResultStore.lock`); the table is rebuilt
+under a lock of its own, so concurrent writers never lose a row.
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
 import tempfile
@@ -25,8 +32,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from racebench.errors import RacebenchError
 from racebench.export import trajectory_text
+from racebench.harness.records import RunRecord, Status
 from racebench.raceline import Raceline
+
+
+def _file_mode() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -36,6 +52,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, _file_mode())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -51,6 +68,7 @@ def atomic_write_frame(path: Path, frame: pd.DataFrame) -> None:
             frame.to_csv(tmp, index=False, float_format="%.6f")
         else:
             frame.to_parquet(tmp, index=False)
+        os.chmod(tmp, _file_mode())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -79,33 +97,85 @@ class ResultStore:
                 continue  # a foreign or damaged file: never fatal, never overwritten
         return out
 
+    def records(self) -> list[RunRecord]:
+        return [RunRecord.from_row(r) for r in self.rows()]
+
     def done_keys(self) -> set[str]:
         """Runs that need no re-run on ``--resume``: finished ok or skipped."""
-        return {r["run_key"] for r in self.rows() if r.get("status") in ("ok", "skipped")}
+        return {r["run_key"] for r in self.rows() if r.get("status") in (Status.OK, Status.SKIPPED)}
 
-    def write_run(self, row: dict, line: Raceline | None = None, history: list[dict] | None = None) -> None:
+    def write_run(self, record: RunRecord, line: Raceline | None = None, history: list[dict] | None = None,
+                  seed: Raceline | None = None) -> RunRecord:
         """Arrays first, the row last: a row on disk always has its files."""
-        key = row["run_key"]
+        key = record.run_key
         if line is not None:
-            arrays = {k: np.asarray(v) for k, v in line.arrays().items() if np.ndim(v) == 1}
-            atomic_write_frame(self.root / "lines" / f"{key}.parquet", pd.DataFrame(arrays))
+            atomic_write_frame(self.root / "lines" / f"{key}.parquet", _line_frame(line))
             atomic_write_bytes(self.root / "lines" / f"{key}.csv", trajectory_text(line).encode())
-            row["line_file"] = f"lines/{key}.parquet"
+            record.line_file = f"lines/{key}.parquet"
+        if seed is not None:
+            atomic_write_frame(self.root / "lines" / f"{key}.seed.parquet", _line_frame(seed))
+            record.seed_file = f"lines/{key}.seed.parquet"
         if history:
             atomic_write_frame(self.root / "history" / f"{key}.parquet", pd.DataFrame(history))
-            row["history_file"] = f"history/{key}.parquet"
-        atomic_write_bytes(self.run_path(key), json.dumps(row, indent=1, default=_json_default).encode())
+            record.history_file = f"history/{key}.parquet"
+        atomic_write_bytes(self.run_path(key), json.dumps(record.to_row(), indent=1, default=_json_default).encode())
+        return record
 
     def consolidate(self) -> pd.DataFrame:
-        """Rebuild results.parquet from the per-run rows."""
-        frame = pd.DataFrame(self.rows())
-        if not frame.empty:
-            frame = frame.sort_values("timestamp").reset_index(drop=True)
-            atomic_write_frame(self.table_path, frame)
+        """Rebuild results.parquet from the per-run rows (under a lock: writers never lose a row)."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / ".table.lock", "a") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+            frame = pd.DataFrame(self.rows())
+            if not frame.empty:
+                frame = frame.sort_values(["timestamp", "run_key"]).reset_index(drop=True)
+                atomic_write_frame(self.table_path, frame)
         return frame
+
+    @contextlib.contextmanager
+    def lock(self):
+        """Hold the folder for one ``bench run``; a second one is refused with one line."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        path = self.root / ".run.lock"
+        fh = open(path, "a+")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            holder = fh.read().strip() or "another process"
+            fh.close()
+            raise RacebenchError(f"{self.root} is in use by another bench run ({holder}); wait for it or use another --name") from None
+        try:
+            fh.seek(0)
+            fh.truncate()
+            fh.write(f"pid {os.getpid()}")
+            fh.flush()
+            yield self
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            fh.close()
+
+    @property
+    def plan_path(self) -> Path:
+        return self.root / "plan.json"
+
+    def read_plan(self) -> dict | None:
+        try:
+            return json.loads(self.plan_path.read_text())
+        except FileNotFoundError:
+            return None
+        except (OSError, json.JSONDecodeError) as exc:
+            raise RacebenchError(f"{self.plan_path}: cannot be read ({exc})") from None
+
+    def write_plan(self, request: dict) -> None:
+        atomic_write_bytes(self.plan_path, json.dumps(request, indent=1, default=str).encode())
 
     def line(self, key: str) -> pd.DataFrame:
         return pd.read_parquet(self.root / "lines" / f"{key}.parquet")
+
+
+def _line_frame(line: Raceline) -> pd.DataFrame:
+    return pd.DataFrame({k: np.asarray(v) for k, v in line.arrays().items() if np.ndim(v) == 1})
 
 
 def _json_default(obj):

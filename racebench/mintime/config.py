@@ -1,44 +1,46 @@
-"""Options of the ``mintime`` solver: parsed from the runner's string options, validated.
+"""Options of the ``mintime`` solver: a typed schema (:data:`OPTIONS`) and the resolved config.
 
-Every option has a one-line description in :data:`OPTION_HELP`; an unknown key or a bad value
-raises :class:`~racebench.errors.InputError` naming the option. Keys ``ipopt.<name>`` are
-passed to IPOPT verbatim (numbers converted), so any IPOPT option can be tried from the CLI.
+Every option has a one-line description; an unknown key or a bad value raises
+:class:`~racebench.errors.InputError` naming the option. Keys ``ipopt.<name>`` are passed to
+IPOPT verbatim (numbers converted), so any IPOPT option can be tried from the CLI.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 
 from racebench.errors import InputError
+from racebench.options import Option, defaults, parse_plugin_options
 from racebench.vehicle import Vehicle
 
 SEEDS = ("geometry", "full")
 SCALINGS = ("vehicle", "tum", "none")
 BUILDS = ("mapped", "sx", "mx")
 
-OPTION_HELP: dict[str, str] = {
-    "step_m": "collocation interval along the reference line [m] (default 3.0 for full-size cars, 0.15 below 1 m wheelbase)",
-    "seed": "how the seed line becomes IPOPT's initial point: geometry (n, ξ only) or full (all states and controls)",
-    "max_iter": "IPOPT iteration cap (hitting it fails the run with status Maximum_Iterations_Exceeded)",
-    "max_time_s": "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded)",
-    "coarse_step_m": "solve first on this coarser step and warm-start the real grid from it (0 = off)",
-    "path_points": "where power, friction circle and load transfer are enforced: end (of each interval, as the reference) or all (also at every collocation point)",
-    "build": "how derivatives are built: mapped (per-interval SX derivatives mapped), sx (expand the whole NLP), mx",
-    "scaling": "variable scaling: vehicle (from the vehicle's limits), tum (the reference's constants) or none",
-    "tol": "IPOPT convergence tolerance",
-    "mu_strategy": "IPOPT barrier strategy: monotone or adaptive",
-    "mu_init": "IPOPT initial barrier parameter",
-    "penalty_steer": "weight of Σ(Δδ)² [1/rad²] (control-rate smoothing)",
-    "penalty_force": "weight of Σ(ΔF/(m·g))² (control-rate smoothing of drive+brake force)",
-    "v_guess_mps": "constant speed of the geometry seed [m/s] (default min(20, v_max/2))",
-    "warm_mu_init": "IPOPT mu_init of the fine solve after a coarse pass",
-    "warm_bound_push": "IPOPT bound_push/bound_frac of the fine solve after a coarse pass",
-    "verify": "re-evaluate the solution's constraints on a 10× finer grid and record the violations",
-    "ipopt.<name>": "any IPOPT option, passed through",
-}
-"""Every key may also be written ``mintime.<key>`` (this solver only); keys scoped to another
-plugin (``mincurv.<key>``) are left alone, an unknown plain key is an error."""
+OPTIONS: tuple[Option, ...] = (
+    Option("step_m", float, None, "collocation interval along the reference line [m] (default 3.0 for full-size cars, 0.15 below 1 m wheelbase)", low=0, low_open=True),
+    Option("seed", str, "geometry", "how the seed line becomes IPOPT's initial point: geometry (n, ξ only) or full (all states and controls)", choices=SEEDS),
+    Option("max_iter", int, 3000, "IPOPT iteration cap (hitting it fails the run with status Maximum_Iterations_Exceeded)", low=1),
+    Option("max_time_s", float, math.inf, "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded)", low=0, low_open=True),
+    Option("coarse_step_m", float, 0.0, "solve first on this coarser step and warm-start the real grid from it (0 = off)", low=0),
+    Option("path_points", str, "all", "where power, friction circle and load transfer are enforced: end (of each interval, as the reference) or all (also at every collocation point)", choices=("end", "all")),
+    Option("build", str, "mapped", "how derivatives are built: mapped (per-interval SX derivatives mapped), sx (expand the whole NLP), mx", choices=BUILDS),
+    Option("scaling", str, "vehicle", "variable scaling: vehicle (from the vehicle's limits), tum (the reference's constants) or none", choices=SCALINGS),
+    Option("tol", float, 1e-7, "IPOPT convergence tolerance", low=0, low_open=True),
+    Option("mu_strategy", str, "monotone", "IPOPT barrier strategy: monotone or adaptive", choices=("monotone", "adaptive")),
+    Option("mu_init", float, 0.1, "IPOPT initial barrier parameter", low=0, low_open=True),
+    Option("penalty_steer", float, 10.0, "weight of Σ(Δδ)² [1/rad²] (control-rate smoothing)", low=0),
+    Option("penalty_force", float, 0.01, "weight of Σ(ΔF/(m·g))² (control-rate smoothing of drive+brake force)", low=0),
+    Option("v_guess_mps", float, None, "constant speed of the geometry seed [m/s] (default min(20, v_max/2))", low=0, low_open=True),
+    Option("warm_mu_init", float, 1e-3, "IPOPT mu_init of the fine solve after a coarse pass", low=0, low_open=True),
+    Option("warm_bound_push", float, 1e-3, "IPOPT bound_push/bound_frac of the fine solve after a coarse pass", low=0, low_open=True),
+    Option("verify", bool, True, "re-evaluate the solution's constraints on a 10× finer grid and record the violations"),
+    Option("ipopt.*", str, None, "any IPOPT option, passed through (numbers converted)"),
+)
+"""The solver's options (``-o mintime.<key>=<value>``), checked by the harness before any run."""
+
+OPTION_HELP: dict[str, str] = {o.name.replace("*", "<name>"): o.help for o in OPTIONS}
 
 
 @dataclass(frozen=True)
@@ -89,88 +91,21 @@ def default_step_m(vehicle: Vehicle) -> float:
     return 3.0 if vehicle.wheelbase_m >= 1.0 else 0.15
 
 
-def _positive(key: str, text: str, integer: bool = False, allow_zero: bool = False):
-    try:
-        value = int(text) if integer else float(text)
-    except (TypeError, ValueError):
-        kind = "an integer" if integer else "a number"
-        raise InputError(f"mintime: option '{key}' must be {kind} (got {text!r})") from None
-    if not math.isfinite(value) and not (key == "max_time_s" and value == math.inf):
-        raise InputError(f"mintime: option '{key}' must be finite (got {text!r})")
-    if value < 0 or (value == 0 and not allow_zero):
-        raise InputError(f"mintime: option '{key}' must be {'≥ 0' if allow_zero else '> 0'} (got {text!r})")
-    return value
-
-
-def _bool(key: str, text: str) -> bool:
-    low = str(text).strip().lower()
-    if low in ("1", "true", "yes", "on"):
-        return True
-    if low in ("0", "false", "no", "off"):
-        return False
-    raise InputError(f"mintime: option '{key}' must be true or false (got {text!r})")
-
-
-def _choice(key: str, text: str, choices) -> str:
-    if text not in choices:
-        raise InputError(f"mintime: option '{key}' must be one of {', '.join(choices)} (got {text!r})")
-    return text
-
-
-def _ipopt_value(text):
-    if not isinstance(text, str):
-        return text
-    for conv in (int, float):
-        try:
-            return conv(text)
-        except ValueError:
-            pass
-    return text
-
-
 def parse_options(options: dict[str, str] | None, vehicle: Vehicle) -> MintimeConfig:
-    """The runner's ``--option key=value`` strings as a :class:`MintimeConfig`."""
-    opts = dict(options or {})
-    values: dict = {"step_m": default_step_m(vehicle),
-                    "v_guess_mps": min(20.0, 0.5 * vehicle.v_max_mps)}
-    ipopt: dict = {}
-    known = {f.name for f in fields(MintimeConfig)} - {"ipopt"}
-    for raw_key, text in opts.items():
-        key = raw_key.removeprefix("mintime.")
-        scope = key.split(".", 1)[0] if "." in key else None
-        if scope is not None and scope != "ipopt" and key == raw_key:
-            continue  # scoped to another plugin (e.g. mincurv.margin_m): not ours
-        if key.startswith("ipopt."):
-            name = key[len("ipopt."):]
-            if not name:
-                raise InputError("mintime: option 'ipopt.' needs an IPOPT option name after the dot")
-            ipopt[name] = _ipopt_value(text)
-            continue
-        if key not in known:
-            raise InputError(
-                f"mintime: unknown option '{key}' (known: {', '.join(sorted(OPTION_HELP))})"
-            )
-        if key == "seed":
-            values[key] = _choice(key, text, SEEDS)
-        elif key == "scaling":
-            values[key] = _choice(key, text, SCALINGS)
-        elif key == "mu_strategy":
-            values[key] = _choice(key, text, ("monotone", "adaptive"))
-        elif key == "path_points":
-            values[key] = _choice(key, text, ("end", "all"))
-        elif key == "build":
-            values[key] = _choice(key, text, BUILDS)
-        elif key == "verify":
-            values[key] = _bool(key, text)
-        elif key == "max_iter":
-            values[key] = _positive(key, text, integer=True)
-        elif key in ("coarse_step_m", "penalty_steer", "penalty_force"):
-            values[key] = _positive(key, text, allow_zero=True)
-        else:
-            values[key] = _positive(key, text)
-    cfg = MintimeConfig(ipopt=ipopt, **values)
+    """A :class:`MintimeConfig` from ``key → text`` pairs (this solver's own keys)."""
+    return config_from_values({**defaults(OPTIONS), **parse_plugin_options("mintime", OPTIONS, options or {})}, vehicle)
+
+
+def config_from_values(values: dict, vehicle: Vehicle) -> MintimeConfig:
+    """A :class:`MintimeConfig` from typed option values; ``None`` defaults follow the vehicle."""
+    values = dict(values)
+    if values.get("step_m") is None:
+        values["step_m"] = default_step_m(vehicle)
+    if values.get("v_guess_mps") is None:
+        values["v_guess_mps"] = min(20.0, 0.5 * vehicle.v_max_mps)
+    cfg = MintimeConfig(**values)
     if cfg.coarse_step_m and cfg.coarse_step_m <= cfg.step_m:
         raise InputError(
-            f"mintime: option 'coarse_step_m' ({cfg.coarse_step_m}) must be larger than step_m ({cfg.step_m})"
+            f"option mintime.coarse_step_m={cfg.coarse_step_m:g}: must be larger than step_m ({cfg.step_m:g})"
         )
     return cfg

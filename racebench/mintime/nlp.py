@@ -25,12 +25,14 @@ differentiate it (slow to build); ``mx`` differentiates the MX graph (slow to ev
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
+from racebench.errors import RacebenchError
 from racebench.mintime.collocation import Collocation, legendre
 from racebench.mintime.config import MintimeConfig
 from racebench.mintime.model import NU, NX, ModelFunctions, build_model
@@ -40,6 +42,20 @@ from racebench.vehicle import G_MPS2, Vehicle
 
 PEDAL_OVERLAP = 1.4e-4
 """Allowed F_drive·F_brake / (F_drive,max·F_brake,max): the reference's 20 000 N² for its car."""
+
+
+class CasadiError(RacebenchError):
+    """CasADi refused the problem or IPOPT crashed; the message is CasADi's last line."""
+
+
+@contextlib.contextmanager
+def casadi_errors():
+    """Turn a RuntimeError raised inside CasADi into a :class:`CasadiError` (and only those)."""
+    try:
+        yield
+    except RuntimeError as exc:
+        text = str(exc).strip()
+        raise CasadiError(f"CasADi/IPOPT raised an error: {text.splitlines()[-1] if text else type(exc).__name__}") from None
 
 
 @dataclass(frozen=True)
@@ -274,7 +290,8 @@ class Transcription:
             opts.update(grad_f=mapped.grad_f, jac_g=mapped.jac_g, hess_lag=mapped.hess_lag)
         elif self.cfg.build == "sx":
             opts["expand"] = True
-        self.solver = ca.nlpsol("mintime", "ipopt", nlp, opts)
+        with casadi_errors():
+            self.solver = ca.nlpsol("mintime", "ipopt", nlp, opts)
 
     def _bounds(self, n_lo, n_hi):
         n = self.grid.n
@@ -302,7 +319,8 @@ class Transcription:
         if lam_g0 is not None:
             args["lam_g0"] = lam_g0
         t0 = time.perf_counter()
-        sol = self.solver(**args)
+        with casadi_errors():
+            sol = self.solver(**args)
         wall = time.perf_counter() - t0
         st = self.solver.stats()
         w = np.asarray(sol["x"]).ravel()

@@ -19,7 +19,7 @@ from scipy.interpolate import CubicSpline
 
 from racebench.mintime.model import NU, NX, steady_state_speed
 from racebench.mintime.nlp import Grid, NlpSolution
-from racebench.plugins.solvers.qss import speed_profile
+from racebench.qss import speed_profile
 from racebench.raceline import Raceline
 from racebench.vehicle import G_MPS2, Tyre, Vehicle
 

@@ -21,5 +21,5 @@ def test_markdown_table_has_summary_and_study_rows():
 
 
 def test_mc_line_falls_back_to_the_tum_raceline(sweepers):
-    line, what = mc_line(sweepers, use_initializer=False)
+    line, what = mc_line(sweepers)
     assert line is None and what == "none"

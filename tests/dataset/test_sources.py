@@ -4,8 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from racebench.dataset.sources import (parse_source_spec, read_json, resolve_source, telemetry_sources,
-                                       track_from_folder_name)
+from racebench.dataset.sources import parse_source_spec, read_json, resolve_source, track_from_folder_name
 from racebench.errors import InputError
 
 
@@ -18,7 +17,9 @@ def test_source_specs():
 
 
 def test_builtin_sources_are_registered():
-    sources = telemetry_sources()
+    from racebench.harness.plugins import load_registry
+
+    sources = load_registry().telemetry_sources
     assert {"f1-race", "tracinginsights", "fastf1", "csv"} <= set(sources)
     with pytest.raises(InputError, match="unknown telemetry source 'nope'"):
         resolve_source("nope", sources)

@@ -9,7 +9,8 @@ from racebench import SolverResult, hookimpl
 from racebench.errors import InputError
 from racebench.harness.plugins import load_registry
 from racebench.harness.results import ResultStore
-from racebench.harness.runner import RunSpec, TrackResolver, plan_runs, run_plan
+from racebench.harness.planning import RunSpec, TrackResolver, plan_runs
+from racebench.harness.runner import run_plan
 
 
 class Flaky:
@@ -17,6 +18,7 @@ class Flaky:
 
     name = "flaky"
     description = "test solver"
+    options = ()
 
     def __init__(self):
         self.calls = []
@@ -33,7 +35,7 @@ class Flaky:
             raise RuntimeError("boom")
         if seed.track.name == "builtin:sweepers":
             return SolverResult(raceline=None, status="failed", solver_status="Infeasible", message="no way")
-        from racebench.plugins.solvers.qss import solve_qss
+        from racebench.qss import solve_qss
 
         return SolverResult(raceline=solve_qss(seed, vehicle), iterations=3, timings_s={"build": 0.1},
                             metrics={"answer": 42.0}, history=[{"iteration": 0, "objective": 1.0}])
@@ -61,11 +63,12 @@ BUILTINS = "builtin:roboracer-l,builtin:hairpin,builtin:chicane,builtin:sweepers
 def test_plan_is_the_cross_product(setup):
     reg, resolver, _ = setup
     plan = plan_runs(reg, resolver, tracks=BUILTINS, initializers="cl,gt", solvers="qss,flaky", repetitions=2)
-    assert len(plan.specs) == 4 * 2 * 2 * 2
-    assert len({s.key for s in plan.specs}) == len(plan.specs)
-    same = RunSpec("builtin:hairpin", "auto", "cl", "qss")
-    assert same.key == RunSpec("builtin:hairpin", "auto", "cl", "qss").key
-    assert same.key != RunSpec("builtin:hairpin", "auto", "cl", "qss", options=(("seed", "full"),)).key
+    # gt has no line on builtin tracks and flaky declines the chicane: decided once, not per repetition
+    assert len(plan.skipped) == 4 * 2 + 1 and len(plan.specs) == (4 * 2 - 1) * 2
+    assert len(set(plan.keys)) == len(plan.keys)
+    same = RunSpec("builtin:hairpin", "f1", "cl", "qss")
+    assert same.key == RunSpec("builtin:hairpin", "f1", "cl", "qss").key
+    assert same.key != RunSpec("builtin:hairpin", "f1", "cl", "qss", solver_options=(("seed", "full"),)).key
 
 
 def test_bad_names_fail_before_running(setup):
@@ -88,7 +91,7 @@ def test_every_outcome_is_recorded_and_the_run_goes_on(setup, tmp_path):
     reg, resolver, solver = setup
     plan = plan_runs(reg, resolver, tracks=BUILTINS, initializers="cl,gt", solvers="flaky")
     store = ResultStore(tmp_path / "r")
-    rows = run_plan(plan, reg, store, run_name="r", resolver=resolver)
+    rows = [r.to_row() for r in run_plan(plan, reg, store, run_name="r")]
     by = {(r["track"], r["initializer"]): r for r in rows}
     assert by[("builtin:roboracer-l", "cl")]["status"] == "ok"
     assert by[("builtin:roboracer-l", "cl")]["vehicle"] == "roboracer"  # auto → the track's vehicle
@@ -113,8 +116,8 @@ def test_every_outcome_is_recorded_and_the_run_goes_on(setup, tmp_path):
 def test_too_narrow_track_is_skipped_with_the_place(setup, tmp_path):
     reg, resolver, _ = setup
     plan = plan_runs(reg, resolver, tracks="builtin:roboracer-l", initializers="cl", solvers="qss", vehicles="f1")
-    (row,) = run_plan(plan, reg, ResultStore(tmp_path / "n"), run_name="n", resolver=resolver)
-    assert row["status"] == "skipped" and "too narrow" in row["message"] and "s = " in row["message"]
+    (rec,) = run_plan(plan, reg, ResultStore(tmp_path / "n"), run_name="n")
+    assert rec.status == "skipped" and "too narrow" in rec.message and "s = " in rec.message
 
 
 def test_interrupt_keeps_finished_runs_and_resume_skips_them(setup, tmp_path):
@@ -124,14 +127,14 @@ def test_interrupt_keeps_finished_runs_and_resume_skips_them(setup, tmp_path):
     store = ResultStore(tmp_path / "c")
     solver.interrupt_after = 2
     with pytest.raises(KeyboardInterrupt):
-        run_plan(plan, reg, store, run_name="c", resolver=resolver)
+        run_plan(plan, reg, store, run_name="c")
     assert len(store.rows()) == 2 and len(pd.read_parquet(store.table_path)) == 2
     before = {p.name: p.read_bytes() for p in (tmp_path / "c" / "runs").iterdir()}
     assert not list((tmp_path / "c").rglob("*.tmp"))
     solver.interrupt_after = None
     solver.calls.clear()
-    rows = run_plan(plan, reg, store, run_name="c", resume=True, resolver=resolver)
-    assert [r["status"] for r in rows] == ["resumed", "resumed", "ok", "ok"]
+    rows = run_plan(plan, reg, store, run_name="c", resume=True)
+    assert [r.shown_status for r in rows] == ["resumed", "resumed", "ok", "ok"]
     assert len(solver.calls) == 2
     for name, data in before.items():  # finished rows are never rewritten
         assert (tmp_path / "c" / "runs" / name).read_bytes() == data
@@ -144,7 +147,7 @@ def test_damaged_row_file_is_ignored_not_fatal(setup, tmp_path):
     (tmp_path / "d" / "runs").mkdir(parents=True)
     (tmp_path / "d" / "runs" / "junk.json").write_text("{not json")
     plan = plan_runs(reg, resolver, tracks="builtin:hairpin", initializers="cl", solvers="qss")
-    (row,) = run_plan(plan, reg, store, run_name="d", resolver=resolver)
-    assert row["status"] == "ok" and [r["run_key"] for r in store.rows()] == [row["run_key"]]
+    (rec,) = run_plan(plan, reg, store, run_name="d")
+    assert rec.status == "ok" and [r["run_key"] for r in store.rows()] == [rec.run_key]
     assert (tmp_path / "d" / "runs" / "junk.json").read_text() == "{not json"
-    assert json.loads(store.run_path(row["run_key"]).read_text())["lap_time_s"] == row["lap_time_s"]
+    assert json.loads(store.run_path(rec.run_key).read_text())["lap_time_s"] == rec.lap_time_s

@@ -26,13 +26,13 @@ def test_values_and_ipopt_pass_through(tum_racecar):
 
 
 @pytest.mark.parametrize("options, words", [
-    ({"stepm": "3"}, "unknown option 'stepm'"),
-    ({"step_m": "abc"}, "'step_m' must be a number"),
-    ({"step_m": "-1"}, "'step_m' must be > 0"),
-    ({"max_iter": "2.5"}, "'max_iter' must be an integer"),
-    ({"seed": "magic"}, "'seed' must be one of geometry, full"),
-    ({"verify": "maybe"}, "'verify' must be true or false"),
-    ({"coarse_step_m": "2", "step_m": "3"}, "'coarse_step_m' (2.0) must be larger"),
+    ({"stepm": "3"}, "unknown option 'mintime.stepm' (did you mean 'step_m'?)"),
+    ({"step_m": "abc"}, "mintime.step_m='abc': must be a number"),
+    ({"step_m": "-1"}, "mintime.step_m='-1': must be > 0"),
+    ({"max_iter": "2.5"}, "mintime.max_iter='2.5': must be a whole number"),
+    ({"seed": "magic"}, "mintime.seed='magic': must be one of geometry, full"),
+    ({"verify": "maybe"}, "mintime.verify='maybe': must be true or false"),
+    ({"coarse_step_m": "2", "step_m": "3"}, "mintime.coarse_step_m=2: must be larger than step_m (3)"),
 ])
 def test_bad_options_name_the_option(tum_racecar, options, words):
     with pytest.raises(InputError) as exc:
@@ -40,9 +40,8 @@ def test_bad_options_name_the_option(tum_racecar, options, words):
     assert words in str(exc.value) and "\n" not in str(exc.value)
 
 
-def test_scoped_keys(tum_racecar):
-    cfg = parse_options({"mintime.step_m": "6", "mintime.ipopt.tol": "1e-5", "mincurv.margin_m": "0.2"},
-                        tum_racecar)
-    assert cfg.step_m == 6.0 and cfg.ipopt_options()["tol"] == 1e-5
-    with pytest.raises(InputError, match="unknown option 'stepm'"):
-        parse_options({"mintime.stepm": "3"}, tum_racecar)
+def test_every_option_has_help_and_a_default_of_its_type():
+    from racebench.mintime.config import OPTIONS
+
+    for o in OPTIONS:
+        assert o.help and (o.default is None or o.is_passthrough or isinstance(o.default, o.type)), o.name

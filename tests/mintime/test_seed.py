@@ -6,7 +6,7 @@ import pytest
 from racebench.mintime.collocation import legendre
 from racebench.mintime.nlp import Grid, NlpSolution
 from racebench.mintime.seed import from_solution, full_seed, geometry_seed, inverse_slip_angle
-from racebench.plugins.solvers.qss import speed_profile
+from racebench.qss import speed_profile
 from racebench.raceline import Raceline
 from tests.mintime.helpers import circle
 

@@ -11,6 +11,7 @@ from racebench.raceline import Raceline
 class GroundTruth:
     name = "gt"
     description = "expert line from Formula 1 telemetry (the expert-raceline dataset)"
+    options = ()
 
     def skip_reason(self, track, vehicle):
         if "gt" not in track.lines:
@@ -18,7 +19,7 @@ class GroundTruth:
                     f"Formula 1 telemetry: bench dataset build)")
         return None
 
-    def generate(self, track, vehicle) -> Raceline:
+    def generate(self, track, vehicle, options) -> Raceline:
         return Raceline(track, track.lines["gt"].copy())
 
 

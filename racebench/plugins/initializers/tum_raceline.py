@@ -10,13 +10,14 @@ from racebench.raceline import Raceline
 class TumRaceline:
     name = "tum-raceline"
     description = "TUM's published minimum-curvature raceline (TUM database tracks only)"
+    options = ()
 
     def skip_reason(self, track, vehicle):
         if "tum-raceline" not in track.lines:
             return f"track {track.name} has no published TUM raceline"
         return None
 
-    def generate(self, track, vehicle) -> Raceline:
+    def generate(self, track, vehicle, options) -> Raceline:
         return Raceline(track, track.lines["tum-raceline"].copy())
 
 

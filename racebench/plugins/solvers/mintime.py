@@ -5,7 +5,7 @@ per tyre (see :mod:`racebench.mintime`). The seed line becomes IPOPT's initial p
 (``--seed geometry``: n and ξ only; ``--seed full``: every state and control). Every run
 records IPOPT's iterations, status, build / IPOPT / function-evaluation times and the
 per-iteration objective and infeasibilities; the optimized line carries n, v, a_x, a_y, the
-other states and the controls. Options: see ``racebench.mintime.config.OPTION_HELP``.
+other states and the controls. Options: ``racebench.mintime.config.OPTIONS`` (``bench options mintime``).
 """
 
 from __future__ import annotations
@@ -13,8 +13,9 @@ from __future__ import annotations
 import time
 
 from racebench import hookimpl
-from racebench.mintime.config import parse_options
+from racebench.mintime.config import OPTIONS, config_from_values
 from racebench.mintime.diagnose import SUCCESS, failure_message
+from racebench.mintime.nlp import CasadiError
 from racebench.mintime.solve import solve_mintime
 from racebench.mintime.verify import verify_solution
 from racebench.raceline import Raceline
@@ -25,20 +26,19 @@ from racebench.vehicle import Vehicle
 class MintimeSolver:
     name = "mintime"
     description = "minimum-time optimal control, double-track model (Christ et al. 2021), CasADi + IPOPT"
+    options = OPTIONS
 
     def skip_reason(self, track, vehicle, initializer):
         return None
 
-    def solve(self, seed: Raceline, vehicle: Vehicle, options: dict[str, str]) -> SolverResult:
+    def solve(self, seed: Raceline, vehicle: Vehicle, options: dict) -> SolverResult:
         t0 = time.perf_counter()
-        cfg = parse_options(options, vehicle)
+        cfg = config_from_values(options, vehicle)
         try:
             run = solve_mintime(seed, vehicle, cfg)
-        except RuntimeError as exc:  # CasADi refuses the problem or IPOPT crashes
-            first = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+        except CasadiError as exc:
             return SolverResult(raceline=None, status="failed", solver_status="casadi_error",
-                                message=f"CasADi/IPOPT raised an error: {first}",
-                                timings_s={"total": time.perf_counter() - t0})
+                                message=str(exc), timings_s={"total": time.perf_counter() - t0})
         sol, tr = run.solution, run.transcription
         timings = dict(run.timings_s)
         metrics = {

@@ -18,6 +18,7 @@ from racebench.data import find_data
 from racebench.dataset.model import Session, gaps_at_line, lap_positions, timing_frame
 from racebench.dataset.sources import EVENT_NAMES, read_json, track_from_folder_name
 from racebench.errors import InputError
+from racebench.tumdb import track_names
 
 DEFAULT_RELATIVE = "telemetry/tracinginsights-2026-sakhir-testing"
 TEL_FILE = re.compile(r"^(\d+)_tel\.json$")
@@ -142,9 +143,7 @@ def _kind(folder: Path) -> str:
 
 
 def _track_from_path(folder: Path) -> str | None:
-    from racebench.plugins.tracks.tum import TumTracks
-
-    known = TumTracks().names() or list(EVENT_NAMES)
+    known = track_names() or list(EVENT_NAMES)
     for part in [folder, folder.parent, folder.parent.parent]:
         hit = track_from_folder_name(part, known)
         if hit:

@@ -13,6 +13,7 @@ from racebench.harness.plugins import load_registry
 from racebench.mincurv import min_curvature
 from racebench.raceline import Raceline
 from racebench.track import Track
+from racebench.options import resolve
 
 
 @pytest.fixture(scope="module")
@@ -39,14 +40,14 @@ def test_registered(registry):
 def test_solve_gives_mc_line_qss_speed_and_a_faster_lap_than_the_centerline(registry, f1):
     track = ellipse()
     seed = Raceline(track, np.zeros(track.n_points))
-    res = registry.solvers["mincurv"].solve(seed, f1, {"seed": "geometry"})
+    res = registry.solvers["mincurv"].solve(seed, f1, resolve(registry.solvers["mincurv"]))
     assert res.status == "ok" and res.solver_status == "Solved" and res.message == ""
     line = res.raceline
     assert np.allclose(line.d_m, min_curvature(track, f1.optimization_width_m).d_m, atol=1e-9)
     half = f1.optimization_width_m / 2
     assert np.all(np.abs(line.d_m) <= 6.0 - half + 1e-9)
     assert line.v_mps is not None and np.all(line.v_mps > 0)
-    cl = registry.solvers["qss"].solve(seed, f1, {}).raceline
+    cl = registry.solvers["qss"].solve(seed, f1, resolve(registry.solvers["qss"], {})).raceline
     assert line.lap_time_s < cl.lap_time_s - 0.1
     assert res.iterations == len(res.history) - 1 >= 2
     assert res.metrics["iqp_converged"] == 1.0
@@ -58,37 +59,35 @@ def test_options_change_the_limits_and_backends_agree(registry, f1):
     track = ellipse()
     seed = Raceline(track, np.zeros(track.n_points))
     solver = registry.solvers["mincurv"]
-    wide = solver.solve(seed, f1, {"width_m": "6", "margin_m": "0.5"}).raceline
+    wide = solver.solve(seed, f1, resolve(solver, {"width_m": "6", "margin_m": "0.5"})).raceline
     assert np.max(np.abs(wide.d_m)) <= 6.0 - 3.0 - 0.5 + 1e-9
     assert np.max(np.abs(wide.d_m)) > 2.4  # it still uses the (smaller) room
-    a = solver.solve(seed, f1, {"backend": "clarabel"}).raceline
-    b = solver.solve(seed, f1, {"backend": "cvxpy"}).raceline
+    a = solver.solve(seed, f1, resolve(solver, {"backend": "clarabel"})).raceline
+    b = solver.solve(seed, f1, resolve(solver, {"backend": "cvxpy"})).raceline
     assert np.allclose(a.d_m, b.d_m, atol=1e-5)
-    weighted = solver.solve(seed, f1, {"weighted": "true", "iterations": "3", "tol_radpm": "1e-9"})
+    weighted = solver.solve(seed, f1, resolve(solver, {"weighted": "true", "iterations": "3", "tol_radpm": "1e-9"}))
     assert weighted.iterations == 3 and weighted.message.startswith("IQP stopped at the cap of 3")
-    # options meant for other solvers are left alone and named; mincurv.<key> is ours
-    shared = solver.solve(seed, f1, {"max_iter": "500", "seed": "full", "mincurv.width_m": "6"})
-    assert shared.status == "ok" and shared.message == "options not used by mincurv: max_iter"
-    assert np.allclose(shared.raceline.d_m, wide_no_margin := solver.solve(seed, f1, {"width_m": "6"}).raceline.d_m)
+    wide_no_margin = solver.solve(seed, f1, resolve(solver, {"width_m": "6"})).raceline.d_m
     assert np.max(np.abs(wide_no_margin)) <= 3.0 + 1e-9
 
 
 @pytest.mark.parametrize("options, match", [
-    ({"mincurv.widht_m": "2"}, "unknown option 'mincurv.widht_m'"),
-    ({"weighted": "maybe"}, "weighted='maybe' is not true or false"),
-    ({"iterations": "many"}, "iterations='many' is not a whole number"),
-    ({"backend": "osqp"}, "backend='osqp'"),
+    ({"widht_m": "2"}, "unknown option 'mincurv.widht_m' \\(did you mean 'width_m'\\?\\)"),
+    ({"weighted": "maybe"}, "mincurv.weighted='maybe': must be true or false"),
+    ({"iterations": "many"}, "mincurv.iterations='many': must be a whole number"),
+    ({"backend": "osqp"}, "mincurv.backend='osqp': must be one of clarabel, cvxpy"),
     ({"margin_m": "5"}, "track ellipse: too narrow"),
 ])
 def test_bad_options_are_one_line_input_errors(registry, f1, options, match):
     track = ellipse()
+    solver = registry.solvers["mincurv"]
     with pytest.raises(InputError, match=match):
-        registry.solvers["mincurv"].solve(Raceline(track, np.zeros(track.n_points)), f1, options)
+        solver.solve(Raceline(track, np.zeros(track.n_points)), f1, resolve(solver, options))
 
 
 def test_clarabel_failure_is_a_failed_result_with_clarabels_status(registry, f1):
     track = ellipse()
-    res = registry.solvers["mincurv"].solve(Raceline(track, np.zeros(track.n_points)), f1, {"qp_max_iter": "2"})
+    res = registry.solvers["mincurv"].solve(Raceline(track, np.zeros(track.n_points)), f1, resolve(registry.solvers["mincurv"], {"qp_max_iter": "2"}))
     assert res.status == "failed" and res.raceline is None
     assert res.solver_status == "MaxIterations"
     assert "track ellipse" in res.message and "MaxIterations" in res.message
@@ -101,7 +100,7 @@ def test_tum_track_mc_line_is_faster_than_the_centerline(registry, f1, name):
         pytest.fail("the TUM database is missing: set RACEBENCH_DATA to ../shared/data")
     track = registry.track_providers["tum"].load(name, 2.0)
     seed = Raceline(track, np.zeros(track.n_points))
-    res = registry.solvers["mincurv"].solve(seed, f1, {})
+    res = registry.solvers["mincurv"].solve(seed, f1, resolve(registry.solvers["mincurv"], {}))
     assert res.status == "ok" and res.metrics["iqp_converged"] == 1.0
-    cl = registry.solvers["qss"].solve(seed, f1, {}).raceline
+    cl = registry.solvers["qss"].solve(seed, f1, resolve(registry.solvers["qss"], {})).raceline
     assert res.raceline.lap_time_s < 0.95 * cl.lap_time_s

@@ -13,6 +13,7 @@ from racebench.mintime.model import steady_state_lateral_accel, steady_state_spe
 from racebench.plugins.solvers.mintime import MintimeSolver
 from racebench.raceline import Raceline
 from racebench.track import Track
+from racebench.options import resolve
 from tests.mintime.helpers import circle
 
 SOLVER = MintimeSolver()
@@ -34,7 +35,7 @@ def test_circle_is_steady_cornering_at_the_model_limit(tum_racecar, low_cog):
     if low_cog:  # then the closed-form axle limit applies (tests/mintime/test_model.py)
         car = replace(car, cog_height_m=0.01, rolling_resistance=0.0)
     track = circle(50.0, 5.0, 5.0)
-    result = SOLVER.solve(centerline(track), car, {"step_m": "5"})
+    result = SOLVER.solve(centerline(track), car, resolve(SOLVER, {"step_m": "5"}))
     assert result.status == "ok", result.message
     inside = 5.0 - 0.5 * car.optimization_width_m
     radius = 50.0 - inside
@@ -51,7 +52,7 @@ def test_circle_is_steady_cornering_at_the_model_limit(tum_racecar, low_cog):
 @pytest.fixture(scope="module")
 def norisring_cl(tum_track, tum_racecar):
     track = tum_track("Norisring")
-    return track, SOLVER.solve(centerline(track), tum_racecar, {"step_m": "8"})
+    return track, SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "8"}))
 
 
 def test_solution_holds_on_a_finer_grid_and_its_lap_time_is_consistent(norisring_cl, tmp_path):
@@ -81,7 +82,7 @@ def test_solution_holds_on_a_finer_grid_and_its_lap_time_is_consistent(norisring
 
 def test_same_seed_same_iterations(tum_track, tum_racecar):
     track = tum_track("Norisring")
-    runs = [SOLVER.solve(centerline(track), tum_racecar, {"step_m": "16"}) for _ in range(2)]
+    runs = [SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "16"})) for _ in range(2)]
     assert runs[0].iterations == runs[1].iterations
     assert runs[0].raceline.lap_time_s == runs[1].raceline.lap_time_s
     assert [h["inf_pr"] for h in runs[0].history] == [h["inf_pr"] for h in runs[1].history]
@@ -97,7 +98,7 @@ def test_far_and_full_seeds_reach_the_same_lap_time(norisring_cl, tum_racecar):
         "cl, full seed": (np.zeros(track.n_points), "full"),
     }
     for name, (d, mode) in seeds.items():
-        result = SOLVER.solve(Raceline(track, d), tum_racecar, {"step_m": "8", "seed": mode})
+        result = SOLVER.solve(Raceline(track, d), tum_racecar, resolve(SOLVER, {"step_m": "8", "seed": mode}))
         assert result.status == "ok", name
         assert result.raceline.lap_time_s == pytest.approx(base.raceline.lap_time_s, rel=0.005), name
 
@@ -107,13 +108,13 @@ def test_reference_parameter_set_matches_the_reference_lap_time(tum_track, tum_r
     instead of 3 m; benchmarks/mintime_reference.py runs the full 3 m comparison (the 6 m grid
     adds about +0.2 % there)."""
     result = SOLVER.solve(centerline(tum_track("Spielberg")), tum_racecar,
-                          {"step_m": "6", "path_points": "end", "verify": "false"})
+                          resolve(SOLVER, {"step_m": "6", "path_points": "end", "verify": "false"}))
     assert result.status == "ok"
     assert result.raceline.lap_time_s == pytest.approx(REFERENCE_SPIELBERG_S, rel=0.005)
 
 
 def test_a_car_that_cannot_turn_fails_with_ipopts_status_and_why(tum_racecar):
-    result = SOLVER.solve(centerline(circle(30.0, 5.0, 5.0)), replace(tum_racecar, steer_max_rad=0.02), {"step_m": "5"})
+    result = SOLVER.solve(centerline(circle(30.0, 5.0, 5.0)), replace(tum_racecar, steer_max_rad=0.02), resolve(SOLVER, {"step_m": "5"}))
     assert result.status == "failed" and result.raceline is None
     assert result.solver_status == "Infeasible_Problem_Detected"
     assert "cannot turn the tightest corner" in result.message and result.iterations > 0
@@ -124,7 +125,7 @@ def test_a_track_too_narrow_fails_with_ipopts_status_and_why(tum_racecar):
     w = base.w_left_m.copy()
     w[12:15] = 1.0
     track = Track.from_grid(base.x_m, base.y_m, w, w, length_m=base.length_m, name="pinch")
-    result = SOLVER.solve(centerline(track), tum_racecar, {"step_m": "5"})
+    result = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "5"}))
     assert result.status == "failed" and result.solver_status == "Infeasible_Problem_Detected"
     assert "narrower than the vehicle's optimization width (3.40 m): 2.00 m at s =" in result.message
 
@@ -134,14 +135,14 @@ def test_a_track_too_narrow_fails_with_ipopts_status_and_why(tum_racecar):
     ({"max_time_s": "0.01"}, "Maximum_WallTime_Exceeded", "time cap (max_time_s = 0.01)"),
 ])
 def test_caps_are_recorded_as_such(tum_racecar, option, status, words):
-    result = SOLVER.solve(centerline(circle(60.0, 6.0, 4.0)), tum_racecar, {"step_m": "4", **option})
+    result = SOLVER.solve(centerline(circle(60.0, 6.0, 4.0)), tum_racecar, resolve(SOLVER, {"step_m": "4", **option}))
     assert result.status == "failed" and result.solver_status == status and words in result.message
     assert result.history and result.metrics["last_iterate_lap_time_s"] > 0
 
 
 def test_coarse_to_fine_reaches_the_direct_solution(norisring_cl, tum_racecar):
     track, direct = norisring_cl
-    result = SOLVER.solve(centerline(track), tum_racecar, {"step_m": "8", "coarse_step_m": "16"})
+    result = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "8", "coarse_step_m": "16"}))
     assert result.status == "ok"
     assert result.metrics["coarse_iterations"] > 0
     assert {h["stage"] for h in result.history} == {0.0, 1.0}
@@ -152,11 +153,11 @@ def test_f1_and_roboracer_run(tum_track, tum_racecar, f1, roboracer, norisring_c
     from racebench.plugins.tracks.builtin import BuiltinTracks
 
     track, racecar = norisring_cl
-    fast = SOLVER.solve(centerline(track), f1, {"step_m": "8"})
+    fast = SOLVER.solve(centerline(track), f1, resolve(SOLVER, {"step_m": "8"}))
     assert fast.status == "ok"
     assert fast.raceline.lap_time_s < 0.8 * racecar.raceline.lap_time_s  # 1.6 μ, downforce, 740 kW
     small = BuiltinTracks().load("roboracer-l", 0.1)
-    result = SOLVER.solve(centerline(small), roboracer, {"step_m": "0.3"})
+    result = SOLVER.solve(centerline(small), roboracer, resolve(SOLVER, {"step_m": "0.3"}))
     assert result.status == "ok", result.message
     v = result.raceline.v_mps
     assert np.all(v <= roboracer.v_max_mps + 1e-6) and result.raceline.lap_time_s == pytest.approx(
@@ -164,8 +165,8 @@ def test_f1_and_roboracer_run(tum_track, tum_racecar, f1, roboracer, norisring_c
 
 
 def test_bad_options_raise_input_errors(tum_racecar):
-    with pytest.raises(InputError, match="mintime: unknown option 'steps'"):
-        SOLVER.solve(centerline(circle(30.0, 5.0, 5.0)), tum_racecar, {"steps": "3"})
+    with pytest.raises(InputError, match="unknown option 'mintime.steps'"):
+        SOLVER.solve(centerline(circle(30.0, 5.0, 5.0)), tum_racecar, resolve(SOLVER, {"steps": "3"}))
 
 
 def test_cl_mc_and_expert_seeds_reach_the_same_lap_time(tum_racecar, tmp_path, monkeypatch):
@@ -188,7 +189,7 @@ def test_cl_mc_and_expert_seeds_reach_the_same_lap_time(tum_racecar, tmp_path, m
     for name in ("cl", "mc", "gt"):
         init = reg.initializers[name]
         assert init.skip_reason(track, tum_racecar) is None, name
-        result = SOLVER.solve(init.generate(track, tum_racecar), tum_racecar, {"step_m": "12", "verify": "false"})
+        result = SOLVER.solve(init.generate(track, tum_racecar, resolve(init)), tum_racecar, resolve(SOLVER, {"step_m": "12", "verify": "false"}))
         assert result.status == "ok", (name, result.message)
         laps[name], iterations[name] = result.raceline.lap_time_s, result.iterations
     assert max(laps.values()) < 1.005 * min(laps.values()), laps

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from racebench.errors import InputError
-from racebench.plugins.tracks.tum import TumTracks, fetch_database
+from racebench.plugins.tracks.tum import TumTracks
+from racebench.tumdb import fetch_database
 
 
 def test_names_and_load(shared_data):

@@ -1,8 +1,4 @@
-"""``bench dataset``: build the expert-raceline dataset from telemetry and look at it.
-
-Attach to the main CLI with ``main.add_command(dataset)``; it also runs on its own as
-``python -m racebench.dataset``.
-"""
+"""``bench dataset``: build the expert-raceline dataset from telemetry and look at it."""
 
 from __future__ import annotations
 
@@ -13,6 +9,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from racebench import hookimpl
 from racebench.data import dataset_dir
 from racebench.dataset.build import LOSS_CHOICES, BuildOptions, build_track, dataset_payload
 from racebench.dataset.cleaning import KEEP_MODES
@@ -20,8 +17,10 @@ from racebench.dataset.files import read_dataset, write_dataset
 from racebench.dataset.quality import STUDY_TABLE_I, TABLE_COLUMNS, _fmt, markdown_table, summary_stats
 from racebench.dataset.registration import SCALE_MODES
 from racebench.dataset.selection import SelectionRules
-from racebench.dataset.sources import resolve_source, telemetry_sources
+from racebench.dataset.sources import resolve_source
 from racebench.errors import RacebenchError
+from racebench.harness.plugins import load_registry
+from racebench.tumdb import load_track
 
 console = Console()
 
@@ -59,23 +58,20 @@ def dataset():
 def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, max_laps, pace_tolerance,
               margin_m, smooth_m, step_m, report):
     """Build dataset files (one per track) and print the quality table."""
-    from racebench.plugins.tracks.tum import TumTracks
-
-    try:
-        source, location = resolve_source(source_spec, telemetry_sources())
-        names = list(tracks)
-        if "all" in names:
-            names = source.tracks(location)
-            if not names:
-                raise RacebenchError(f"source {source.name} has no tracks at {location}")
-    except RacebenchError as exc:
-        raise click.ClickException(str(exc)) from None
+    registry = load_registry()
+    source, location = resolve_source(source_spec, registry.telemetry_sources)
+    names = list(tracks)
+    if "all" in names:
+        names = source.tracks(location)
+        if not names:
+            raise RacebenchError(f"source {source.name} has no tracks at {location}")
+    f1 = registry.vehicles.get("f1")
     options = BuildOptions(keep=keep, scale=scale, loss=loss, step_m=step_m, margin_m=margin_m, smooth_m=smooth_m,
                            rules=SelectionRules(pace_tolerance=pace_tolerance, max_laps=max_laps),
-                           driver=driver, session=session)
+                           driver=driver, session=session,
+                           mc_width_m=f1.optimization_width_m if f1 else None)
     out = out_dir or dataset_dir()
     rows, failed = [], {}
-    tum = TumTracks()
     with Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(),
                   TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console) as bar:
         task = bar.add_task("dataset", total=len(names))
@@ -85,7 +81,7 @@ def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, 
 
             try:
                 say("loading track and session")
-                track = tum.load(name, step_m)
+                track = load_track(name, step_m)
                 ses = source.session(name, location, session=session, driver=driver)
                 result = build_track(ses, track, options, progress=say)
                 columns, meta, laps = dataset_payload(result, options)
@@ -105,7 +101,7 @@ def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, 
         report.write_text(markdown_table(rows) + "\n")
         console.print(f"quality table → {report}")
     if failed:
-        raise click.ClickException(f"{len(failed)} of {len(names)} tracks failed: {', '.join(failed)}")
+        raise RacebenchError(f"{len(failed)} of {len(names)} tracks failed: {', '.join(failed)}")
 
 
 TERMINAL_SKIP = ("theta_deg", "scale", "share_points_outside")
@@ -145,22 +141,22 @@ def show_cmd(track, data_dir, out_png):
     """Plot a track, its registered laps and its expert line to PNG."""
     from racebench.dataset.plot import plot_dataset
 
+    ds = read_dataset(track, data_dir)
+    if ds is None:
+        where = data_dir or dataset_dir()
+        raise RacebenchError(f"no dataset for track '{track}' in {where}: "
+                             f"run 'bench dataset build --track {track}'")
+    mc = None
     try:
-        ds = read_dataset(track, data_dir)
-        if ds is None:
-            where = data_dir or dataset_dir()
-            raise RacebenchError(f"no dataset for track '{track}' in {where}: "
-                                 f"run 'bench dataset build --track {track}'")
-        mc = None
-        try:
-            from racebench.plugins.tracks.tum import TumTracks
-
-            t = TumTracks().load(track, float(ds.meta.get("step_m", 2.0)))
-            if t.n_points == len(ds.columns["s_m"]):
-                mc = t.lines.get("tum-raceline")
-        except RacebenchError:
-            pass
-        path = plot_dataset(ds, out_png or (Path(data_dir or dataset_dir()) / f"{track}.png"), mc)
-    except RacebenchError as exc:
-        raise click.ClickException(str(exc)) from None
+        t = load_track(track, float(ds.meta.get("step_m", 2.0)))
+        if t.n_points == len(ds.columns["s_m"]):
+            mc = t.lines.get("tum-raceline")
+    except RacebenchError:
+        pass
+    path = plot_dataset(ds, out_png or (Path(data_dir or dataset_dir()) / f"{track}.png"), mc)
     console.print(f"{track} → {path}")
+
+
+@hookimpl
+def racebench_commands():
+    return [dataset]

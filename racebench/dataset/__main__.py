@@ -1,5 +1,0 @@
-"""``python -m racebench.dataset``: the ``bench dataset`` commands without the main CLI."""
-
-from racebench.dataset.cli import dataset
-
-dataset()

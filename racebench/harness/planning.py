@@ -1,0 +1,259 @@
+"""Planning a benchmark: names, tracks, vehicles and options resolved before the first run.
+
+:func:`plan_runs` turns the command's arguments into a :class:`Plan`: every track loaded and
+checked, every vehicle resolved (``auto`` → the track's default), every option parsed against
+its plugin's schema, and the combinations a plugin declines already decided (skipped once, not
+per repetition). Anything wrong is one :class:`InputError` before anything runs.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import itertools
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Any, Iterable
+
+from racebench.errors import InputError, RacebenchError
+from racebench.harness.plugins import Registry
+from racebench.options import defaults, parse_plugin_options, split_options
+from racebench.track import DEFAULT_STEP_M, Track
+from racebench.vehicle import Vehicle
+
+AUTO_VEHICLE = "auto"
+MIN_GRID_POINTS = 100
+"""A grid coarser than length / this (or than the tightest corner's radius) is refused."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What defines one run; a worker can execute it from this alone (:func:`run_one`).
+
+    ``vehicle`` is a name or a TOML path, already resolved from ``auto``. The options are the
+    *given* ones of this run's initializer and solver (``(key, value)`` pairs, typed values),
+    so an option of another plugin never changes this run's key.
+    """
+
+    track: str
+    vehicle: str
+    initializer: str
+    solver: str
+    repetition: int = 0
+    step_m: float = DEFAULT_STEP_M
+    init_options: tuple[tuple[str, Any], ...] = ()
+    solver_options: tuple[tuple[str, Any], ...] = ()
+    vehicle_digest: str = ""
+
+    @property
+    def key(self) -> str:
+        payload = json.dumps(
+            [self.track, self.vehicle, self.vehicle_digest, self.initializer, self.solver,
+             self.repetition, self.step_m, _scoped(self.initializer, self.init_options)
+             + _scoped(self.solver, self.solver_options)], default=str,
+        )
+        return hashlib.sha256(payload.encode()).hexdigest()[:16]
+
+    @property
+    def options_json(self) -> str:
+        return json.dumps(dict(_scoped(self.initializer, self.init_options)
+                               + _scoped(self.solver, self.solver_options)), default=str)
+
+
+def _scoped(plugin: str, pairs) -> list[tuple[str, Any]]:
+    return [(f"{plugin}.{k}", v) for k, v in pairs]
+
+
+@dataclass
+class Skip:
+    """A combination a plugin declined at planning time, with the reason."""
+
+    spec: RunSpec
+    reason: str
+
+
+@dataclass
+class Plan:
+    """The runs to do and the combinations declined, in order; ``request`` is what was asked."""
+
+    items: list[RunSpec | Skip] = field(default_factory=list)
+    request: dict[str, Any] = field(default_factory=dict)
+    notices: list[str] = field(default_factory=list)
+
+    @property
+    def specs(self) -> list[RunSpec]:
+        return [i for i in self.items if isinstance(i, RunSpec)]
+
+    @property
+    def skipped(self) -> list[Skip]:
+        return [i for i in self.items if isinstance(i, Skip)]
+
+    @property
+    def keys(self) -> list[str]:
+        return [(i.spec if isinstance(i, Skip) else i).key for i in self.items]
+
+
+def split_names(value: str | Iterable[str]) -> list[str]:
+    if isinstance(value, str):
+        value = value.split(",")
+    return [v.strip() for v in value if v.strip()]
+
+
+def vehicle_digest(vehicle: Vehicle) -> str:
+    return hashlib.sha256(repr(vehicle).encode()).hexdigest()[:12]
+
+
+class TrackResolver:
+    """Resolves track specs (``tum:Monza``, ``monza``, ``path.csv``, ``all``) and caches loads."""
+
+    def __init__(self, registry: Registry):
+        self.registry = registry
+        self._cache = registry.loaded_tracks  # shared by every resolver of one registry
+
+    def all_names(self) -> list[str]:
+        names = []
+        for ns, provider in self.registry.track_providers.items():
+            try:
+                names += [f"{ns}:{n}" for n in provider.names()]
+            except RacebenchError:
+                continue
+        return names
+
+    def expand(self, specs: str | Iterable[str]) -> list[str]:
+        out: list[str] = []
+        for spec in split_names(specs):
+            out += self.all_names() if spec == "all" else [self.canonical(spec)]
+        return list(dict.fromkeys(out))
+
+    def canonical(self, spec: str) -> str:
+        """``ns:Name`` for a spec; names match case-insensitively where that is unambiguous."""
+        providers = self.registry.track_providers
+        ns, sep, name = spec.partition(":")
+        for ns_, provider in providers.items():
+            accepts = getattr(provider, "accepts", None)
+            if accepts is not None and accepts(name if sep and ns == ns_ else spec):
+                return f"{ns_}:{name if sep and ns == ns_ else spec}"
+        known = self.all_names()
+        if sep and ns in providers:
+            candidates = [n for n in known if n.startswith(f"{ns}:")]
+            matches = [n for n in candidates if n.lower() == spec.lower()]
+        else:
+            candidates = known
+            matches = [n for n in known if n.split(":", 1)[1].lower() == spec.lower() or n.lower() == spec.lower()]
+        if len(matches) == 1:
+            return matches[0]
+        if len(matches) > 1:
+            raise InputError(f"track name '{spec}' is ambiguous: {', '.join(matches)}")
+        close = difflib.get_close_matches(spec, candidates + [n.split(':', 1)[1] for n in candidates], n=1, cutoff=0.6)
+        hint = f"; did you mean {close[0]}?" if close else ""
+        raise InputError(f"unknown track '{spec}' (see 'bench list tracks'; namespaces: {', '.join(providers)}){hint}")
+
+    def load(self, spec: str, step_m: float) -> Track:
+        if (spec, step_m) not in self._cache:
+            ns, _, name = spec.partition(":")
+            self._cache[(spec, step_m)] = self.registry.track_providers[ns].load(name, step_m)
+        return self._cache[(spec, step_m)]
+
+
+def check_grid(track: Track, step_requested_m: float) -> None:
+    """Refuse a grid too coarse to represent the track (a line that cuts corners is not a run)."""
+    r_min = 1.0 / max(float(abs(track.kappa_radpm).max()), 1e-9)
+    limit = min(track.length_m / MIN_GRID_POINTS, r_min)
+    if track.step_m > limit:
+        raise InputError(
+            f"--step {step_requested_m:g}: too coarse for track {track.name} ({track.length_m:.0f} m long, "
+            f"tightest radius {r_min:.1f} m); use at most {limit:.3g} m"
+        )
+
+
+def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initializers, solvers,
+              vehicles=AUTO_VEHICLE, repetitions: int = 1, step_m: float = DEFAULT_STEP_M,
+              options: dict[str, str] | None = None) -> Plan:
+    """The cross product, everything checked: a typo or a bad value fails here, once."""
+    if not step_m > 0:
+        raise InputError(f"--step must be > 0 (got {step_m:g})")
+    plan = Plan()
+    init_names = _names(registry, "initializers", initializers, plan)
+    solver_names = _names(registry, "solvers", solvers, plan)
+    track_names = resolver.expand(tracks)
+    if not track_names:
+        raise InputError("no tracks to run (is the TUM database installed? 'bench tracks fetch tum')")
+    vehicle_specs = list(dict.fromkeys(split_names(vehicles) or [AUTO_VEHICLE]))
+    init_opts, solver_opts = _parse_options(registry, init_names, solver_names, options or {})
+    plan.request = {"tracks": track_names, "vehicles": vehicle_specs, "initializers": init_names,
+                    "solvers": solver_names, "repeat": repetitions, "step_m": step_m,
+                    "options": dict(sorted((options or {}).items()))}
+    loaded = {t: resolver.load(t, step_m) for t in track_names}
+    for track in loaded.values():
+        check_grid(track, step_m)
+    vehicles_by_spec: dict[str, Vehicle] = {}
+    for v in vehicle_specs + [t.vehicle for t in loaded.values()] * (AUTO_VEHICLE in vehicle_specs):
+        if v != AUTO_VEHICLE and v not in vehicles_by_spec:
+            vehicles_by_spec[v] = registry.vehicle(v)
+    for tname, vspec, init, solver in itertools.product(track_names, vehicle_specs, init_names, solver_names):
+        track = loaded[tname]
+        vname = track.vehicle if vspec == AUTO_VEHICLE else vspec
+        vehicle = vehicles_by_spec[vname]
+        base = RunSpec(track=tname, vehicle=vname, initializer=init, solver=solver, step_m=step_m,
+                       init_options=init_opts[init], solver_options=solver_opts[solver],
+                       vehicle_digest=vehicle_digest(vehicle))
+        reason = skip_reason(registry, track, vehicle, init, solver)
+        if reason:
+            plan.items.append(Skip(base, reason))
+            continue
+        plan.items += [RunSpec(**{**asdict(base), "repetition": rep}) for rep in range(repetitions)]
+    return plan
+
+
+def skip_reason(registry: Registry, track: Track, vehicle: Vehicle, init: str, solver: str) -> str | None:
+    try:
+        track.check_fits(vehicle.optimization_width_m)
+    except InputError as exc:
+        return str(exc)
+    return (registry.initializers[init].skip_reason(track, vehicle)
+            or registry.solvers[solver].skip_reason(track, vehicle, init))
+
+
+def _names(registry: Registry, kind: str, value, plan: Plan) -> list[str]:
+    names = split_names(value)
+    if names == ["all"]:
+        return list(getattr(registry, kind))
+    unique = list(dict.fromkeys(names))
+    if len(unique) < len(names):
+        plan.notices.append(f"{kind}: each name runs once ({', '.join(unique)})")
+    for n in unique:
+        registry.get(kind, n)
+    return unique
+
+
+def _parse_options(registry: Registry, inits: list[str], solvers: list[str], pairs: dict[str, str]):
+    """Route and parse ``-o`` pairs: per plugin, the given options as sorted typed pairs."""
+    schemas: dict[str, list] = {}
+    for kind, names in (("initializers", inits), ("solvers", solvers)):
+        for n in names:
+            schemas.setdefault(n, []).extend(getattr(registry.get(kind, n), "options", ()))
+    routed = split_options(pairs, schemas)
+    parsed = {n: parse_plugin_options(n, schemas[n], routed[n]) for n in schemas}
+
+    def own(kind: str, name: str) -> tuple:
+        mine = {o.name.removesuffix(".*") for o in getattr(registry.get(kind, name), "options", ())}
+        flat = []
+        for k, v in parsed[name].items():
+            if k in mine:
+                flat += [(f"{k}.{sub}", x) for sub, x in v.items()] if isinstance(v, dict) else [(k, v)]
+        return tuple(sorted(flat))
+
+    return ({n: own("initializers", n) for n in inits}, {n: own("solvers", n) for n in solvers})
+
+
+def plugin_options(plugin, given: tuple) -> dict[str, Any]:
+    """A plugin's options: its defaults, updated with the given ones (``prefix.key`` pairs of
+    a pass-through option regrouped into the ``prefix`` dict)."""
+    values = defaults(getattr(plugin, "options", ()))
+    for key, value in given:
+        prefix, dot, sub = key.partition(".")
+        if dot and isinstance(values.get(prefix), dict):
+            values[prefix] = {**values[prefix], sub: value}
+        else:
+            values[key] = value
+    return values
