@@ -183,9 +183,15 @@ def load_vehicle(path: Path | str) -> Vehicle:
     """Read and validate a vehicle TOML file."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError(f"{path}: no such vehicle file") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, not a vehicle TOML file") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text file (a vehicle is a UTF-8 TOML file)") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
     return vehicle_from_dict(data, where=str(path))

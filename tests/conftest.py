@@ -80,3 +80,21 @@ def tum_track(shared_data):
         return cache[name]
 
     return load
+
+
+@pytest.fixture
+def tum_archive(shared_data):
+    """Makes a zip laid out like GitHub's archive of the TUM database (top folder + tracks/racelines)."""
+    import zipfile
+
+    def make(path, tracks=("Monza", "Spa")):
+        db = shared_data / "tracks" / "tum-racetrack-database"
+        with zipfile.ZipFile(path, "w") as z:
+            for name in tracks:
+                z.write(db / "tracks" / f"{name}.csv", f"racetrack-database-master/tracks/{name}.csv")
+                z.write(db / "racelines" / f"{name}.csv", f"racetrack-database-master/racelines/{name}.csv")
+            z.write(db / "LICENSE", "racetrack-database-master/LICENSE")
+            z.writestr("racetrack-database-master/README.md", "readme")
+        return path
+
+    return make

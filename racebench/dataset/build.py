@@ -262,3 +262,21 @@ def dataset_payload(build: TrackBuild, options: BuildOptions) -> tuple[dict, dic
                   "at": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")},
     }
     return columns, meta, lap_pts
+
+
+def build_and_write(name: str, source, location: str, options: BuildOptions = BuildOptions(),
+                    out=None, progress: Callable[[str], None] | None = None):
+    """Build the expert line of TUM circuit ``name`` from a telemetry source and write its files.
+
+    Returns (path of the line file, the :class:`TrackBuild`).
+    """
+    from racebench.dataset.files import write_dataset
+    from racebench.tumdb import load_track
+
+    say = progress or (lambda msg: None)
+    say("loading track and session")
+    track = load_track(name, options.step_m)
+    ses = source.session(name, location, session=options.session, driver=options.driver)
+    result = build_track(ses, track, options, progress=say)
+    columns, meta, laps = dataset_payload(result, options)
+    return write_dataset(name, columns, meta, laps, out), result

@@ -181,9 +181,18 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, option
         given = [p for p in PLAN_ARGS if ctx.get_parameter_source(p) == click.core.ParameterSource.COMMANDLINE]
         args = _resume_args(stored, args, given, store.root)
     resolver = TrackResolver(reg)
-    plan = plan_runs(reg, resolver, tracks=args["tracks"], initializers=args["inits"], solvers=args["solvers"],
-                     vehicles=args["vehicles"], repetitions=args["repeat"], step_m=args["step_m"],
-                     options=args["options"])
+
+    def make_plan():
+        return plan_runs(reg, resolver, tracks=args["tracks"], initializers=args["inits"], solvers=args["solvers"],
+                         vehicles=args["vehicles"], repetitions=args["repeat"], step_m=args["step_m"],
+                         options=args["options"])
+
+    plan = make_plan()  # every input checked before anything is prepared or run
+    changed = reg.pm.hook.racebench_before_runs(tracks=plan.request["tracks"], registry=reg, console=console,
+                                                initializers=plan.request["initializers"])
+    if any(changed):  # a plugin prepared data the tracks carry (expert lines): load them again
+        reg.loaded_tracks.clear()
+        plan = make_plan()
     for notice in plan.notices:
         console.print(f"[yellow]notice:[/] {escape(notice)}", highlight=False)
     with store.lock():
@@ -341,7 +350,8 @@ def write_run_plots(store: ResultStore, frame) -> list[Path]:
                                            title=f"{track} · {solver} · {vehicle}"))
         if histories:
             out.append(plot_convergence(histories, store.root / "plots" / f"convergence-{stem}.png",
-                                        title=f"{track} · {solver} · {vehicle}"))
+                                        title=f"{track} · {solver} · {vehicle}",
+                                        iteration="IQP iteration" if solver == "mincurv" else "IPOPT iteration"))
     return out
 
 

@@ -58,6 +58,14 @@ def racebench_commands() -> list:
 
 
 @hookspec
+def racebench_before_runs(tracks: list, initializers: list, registry, console) -> bool:
+    """Called by ``bench run`` once its plan is checked, with the plan's canonical track names and
+    initializer names: a plugin can prepare what its runs need (the ``gt`` plugin builds missing
+    expert lines here, with a progress bar on the rich ``console``). Return True when tracks
+    carry new data, so that the harness loads them again."""
+
+
+@hookspec
 def racebench_run_finished(record, store_root) -> None:
     """Called in the driver process after each run's files are written (ok, failed, skipped).
 

@@ -25,9 +25,9 @@ def plot_track(track: Track, path: Path | str, lines: dict[str, np.ndarray] | No
     ax.plot(*np.vstack([right, right[:1]]).T, color="0.3", lw=0.8)
     ax.plot(np.r_[track.x_m, track.x_m[0]], np.r_[track.y_m, track.y_m[0]], "--", color="0.5", lw=0.7,
             label="reference line")
-    for name, d in lines.items():
+    for i, (name, d) in enumerate(lines.items()):
         x, y = track.to_cartesian(track.s_m, d)
-        ax.plot(np.r_[x, x[0]], np.r_[y, y[0]], lw=1.2, label=name)
+        ax.plot(np.r_[x, x[0]], np.r_[y, y[0]], label=name, **_style(i, name))
     ax.plot(track.x_m[0], track.y_m[0], "k>", ms=8, label="start")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
@@ -41,13 +41,32 @@ def plot_track(track: Track, path: Path | str, lines: dict[str, np.ndarray] | No
     return path
 
 
+SEED_COLORS = {"cl": "tab:gray", "mc": "tab:blue", "gt": "tab:red", "f1nn": "tab:green",
+               "tum-raceline": "tab:purple", "shortest": "tab:brown"}
+_DASHES = ["-", "--", "-.", ":"]
+
+
+def seed_color(label: str) -> str:
+    """One colour per seed in every figure (label ``"mc (81.2 s)"`` → the colour of ``mc``)."""
+    name = label.split(" ", 1)[0]
+    if name in SEED_COLORS:
+        return SEED_COLORS[name]
+    palette = plt.get_cmap("tab20").colors
+    return matplotlib.colors.to_hex(palette[sum(map(ord, name)) % len(palette)])
+
+
+def _style(i: int, label: str) -> dict:
+    """Colour by seed; dashes and widths differ so that lines that coincide stay visible."""
+    return {"color": seed_color(label), "ls": _DASHES[i % len(_DASHES)], "lw": 1.6 - 0.3 * (i % 4)}
+
+
 def plot_speed_profiles(profiles: dict[str, tuple[np.ndarray, np.ndarray]], path: Path | str,
                         title: str = "") -> Path:
     """v(s) of several runs: ``{label: (s_m, v_mps)}``."""
     path = Path(path)
     fig, ax = plt.subplots(figsize=(10, 4))
-    for label, (s, v) in profiles.items():
-        ax.plot(s, np.asarray(v) * 3.6, lw=1, label=label)
+    for i, (label, (s, v)) in enumerate(profiles.items()):
+        ax.plot(s, np.asarray(v) * 3.6, label=label, **_style(i, label))
     ax.set_xlabel("s [m]")
     ax.set_ylabel("v [km/h]")
     ax.set_title(title)
@@ -60,22 +79,25 @@ def plot_speed_profiles(profiles: dict[str, tuple[np.ndarray, np.ndarray]], path
     return path
 
 
-def plot_convergence(histories: dict[str, "object"], path: Path | str, title: str = "") -> Path:
-    """Per-iteration primal/dual infeasibility and objective: ``{label: DataFrame}``."""
+def plot_convergence(histories: dict[str, "object"], path: Path | str, title: str = "",
+                     iteration: str = "IPOPT iteration") -> Path:
+    """Per-iteration objective and infeasibilities (the panels that have data): ``{label: DataFrame}``."""
     path = Path(path)
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
-    for label, h in histories.items():
-        it = h["iteration"] if "iteration" in h else np.arange(len(h))
-        for ax, col in zip(axes, ["objective", "inf_pr", "inf_du"]):
+    panels = [(c, t) for c, t in [("objective", "objective"), ("inf_pr", "primal infeasibility"),
+                                  ("inf_du", "dual infeasibility"), ("dkappa_max_radpm", "max |Δκ| [rad/m]")]
+              if any(c in h for h in histories.values())]
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.7 * len(panels), 4), squeeze=False)
+    for ax, (col, name) in zip(axes[0], panels):
+        for i, (label, h) in enumerate(histories.items()):
             if col in h:
-                ax.plot(it, h[col], lw=1, label=label)
-    for ax, col in zip(axes, ["objective", "primal infeasibility", "dual infeasibility"]):
-        ax.set_xlabel("IPOPT iteration")
-        ax.set_title(col)
+                it = h["iteration"] if "iteration" in h else np.arange(len(h))
+                ax.plot(it, h[col], label=label, **_style(i, label))
+        ax.set_xlabel(iteration)
+        ax.set_title(name)
         if col != "objective":
             ax.set_yscale("log")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    axes[0][0].legend(fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -103,8 +125,8 @@ def plot_lines(track: Track, lines: dict[str, np.ndarray], path: Path | str, *,
             ax.plot(*_closed(b, mask), color="0.3", lw=0.8)
         ax.plot(*_closed(np.column_stack([track.x_m, track.y_m]), mask), color="0.6", lw=0.6, ls="--",
                 label="reference")
-        for label, pts in xy.items():
-            ax.plot(*_closed(pts, mask), lw=1.0, label=label)
+        for i, (label, pts) in enumerate(xy.items()):
+            ax.plot(*_closed(pts, mask), label=label, **_style(i, label))
         ax.set_aspect("equal")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
@@ -113,8 +135,8 @@ def plot_lines(track: Track, lines: dict[str, np.ndarray], path: Path | str, *,
     axes[0].legend(loc="best", fontsize=8)
     axes[0].set_title(title or track.name)
     ax_k = axes[-1]
-    for label, d in lines.items():
-        ax_k.plot(track.s_m, Raceline(track, np.asarray(d, float)).kappa_radpm, lw=0.8, label=label)
+    for i, (label, d) in enumerate(lines.items()):
+        ax_k.plot(track.s_m, Raceline(track, np.asarray(d, float)).kappa_radpm, label=label, **_style(i, label))
     ax_k.set_xlabel("s (m)")
     ax_k.set_ylabel("κ (rad/m)")
     ax_k.legend(loc="best", fontsize=8)

@@ -153,7 +153,7 @@ _REQUIRED = {
     "initializers": {"skip_reason": 2, "generate": 3},
     "solvers": {"skip_reason": 3, "solve": 3},
     "track_providers": {"names": 0, "load": 2},
-    "telemetry_sources": {},
+    "telemetry_sources": {"default_location": 0, "tracks": 1, "session": 2},
     "vehicles": {},
     "commands": {},
 }

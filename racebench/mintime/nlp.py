@@ -332,7 +332,7 @@ class Transcription:
                 ("alpha_pr", "alpha_pr"), ("alpha_du", "alpha_du"), ("ls_trials", "ls_trials")]
         n_hist = len(its.get("obj", []))
         history = [
-            {"iter": i, **{out: float(its[src][i]) for out, src in keys if src in its},
+            {"iteration": i, **{out: float(its[src][i]) for out, src in keys if src in its},
              "restoration": float(bool(its.get("restoration", [False] * n_hist)[i]))}
             for i in range(n_hist)
         ]

@@ -5,7 +5,7 @@ import json
 import pytest
 from click.testing import CliRunner
 
-from racebench.dataset.cli import dataset
+from racebench.harness.cli import main
 
 
 @pytest.fixture(scope="module")
@@ -13,7 +13,7 @@ def built(syn, tmp_path_factory):
     if not (syn.has_data("telemetry/f1-2025-race/Spielberg") and syn.has_data("tracks/tum-racetrack-database")):
         pytest.skip("needs the shared race telemetry and the TUM database")
     out = tmp_path_factory.mktemp("ds")
-    result = CliRunner().invoke(dataset, ["build", "--track", "Spielberg", "--out", str(out),
+    result = CliRunner().invoke(main, ["dataset", "build", "--track", "Spielberg", "--out", str(out),
                                           "--report", str(out / "quality.md")],
                                 env={"RACEBENCH_DATA": str(syn.DATA)})
     return result, out
@@ -31,7 +31,7 @@ def test_build_writes_files_and_prints_the_quality_table(built):
 
 def test_show_writes_a_png(built, syn):
     _, out = built
-    result = CliRunner().invoke(dataset, ["show", "Spielberg", "--dir", str(out)],
+    result = CliRunner().invoke(main, ["dataset", "show", "Spielberg", "--dir", str(out)],
                                 env={"RACEBENCH_DATA": str(syn.DATA)})
     assert result.exit_code == 0, result.output
     assert (out / "Spielberg.png").read_bytes()[:4] == b"\x89PNG"
@@ -39,10 +39,10 @@ def test_show_writes_a_png(built, syn):
 
 def test_errors_are_one_line(tmp_path):
     runner = CliRunner()
-    res = runner.invoke(dataset, ["show", "Nowhere", "--dir", str(tmp_path)])
-    assert res.exit_code == 1 and "no dataset for track 'Nowhere'" in res.output
-    res = runner.invoke(dataset, ["build", "--source", "nope", "--out", str(tmp_path)])
-    assert res.exit_code == 1 and "unknown telemetry source 'nope'" in res.output
-    res = runner.invoke(dataset, ["build", "--source", f"f1-race:{tmp_path}", "--track", "Monza",
+    res = runner.invoke(main, ["dataset", "show", "Nowhere", "--dir", str(tmp_path)])
+    assert res.exit_code == 2 and "error: no dataset for track 'Nowhere'" in res.output
+    res = runner.invoke(main, ["dataset", "build", "--source", "nope", "--out", str(tmp_path)])
+    assert res.exit_code == 2 and "unknown telemetry source 'nope'" in res.output
+    res = runner.invoke(main, ["dataset", "build", "--source", f"f1-race:{tmp_path}", "--track", "Monza",
                                   "--out", str(tmp_path)])
-    assert res.exit_code == 1 and "1 of 1 tracks failed" in res.output and "Monza" in res.output
+    assert res.exit_code == 2 and "1 of 1 tracks failed" in res.output and "Monza" in res.output

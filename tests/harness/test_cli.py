@@ -7,7 +7,7 @@ import pandas as pd
 from click.testing import CliRunner
 
 from racebench.harness.cli import main
-from tests.plugins.tracks.test_tum import make_archive
+from racebench.harness.plugins import load_registry
 
 
 def bench(*args, cwd=None):
@@ -73,8 +73,8 @@ def test_show_track_writes_png(tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "tum-raceline" in res.output
 
 
-def test_tracks_fetch_from_local_archive(shared_data, tmp_path):
-    archive = make_archive(shared_data, tmp_path / "db.zip", tracks=("Monza",))
+def test_tracks_fetch_from_local_archive(tum_archive, tmp_path):
+    archive = tum_archive(tmp_path / "db.zip", tracks=("Monza",))
     res = bench("tracks", "fetch", "tum", "--source", str(archive), "--dest", str(tmp_path / "db"))
     assert res.exit_code == 0 and "1 tracks" in res.output
     assert (tmp_path / "db" / "tracks" / "Monza.csv").is_file()
@@ -90,3 +90,128 @@ def test_report_prints_statistics_and_writes_plots(tmp_path):
     pngs = sorted(p.name for p in (tmp_path / "rep" / "plots").glob("*.png"))
     assert pngs == ["speed-builtin-chicane-qss-f1.png", "speed-builtin-hairpin-qss-f1.png",
                     "speed-builtin-sweepers-qss-f1.png"]
+
+
+def run_json(tmp_path, name):
+    return pd.read_parquet(tmp_path / name / "results.parquet")
+
+
+def test_bad_options_fail_before_the_first_run_with_one_line(tmp_path):
+    for opt, words in [("mintime.max_iter=abc", "option mintime.max_iter='abc': must be a whole number"),
+                       ("mincurv.nosuch=1", "option 'mincurv.nosuch': no plugin of this run takes it"),
+                       ("max_itr=5", "option 'max_itr': no plugin of this run takes it")]:
+        res = CliRunner().invoke(main, ["run", "--solver", "qss,mintime", "--init", "cl", "--track", "builtin:hairpin",
+                                        "-o", opt, "--out", str(tmp_path), "--name", "o"])
+        assert res.exit_code == 2 and words in res.output, res.output
+        assert len(res.output.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
+    res = CliRunner().invoke(main, ["run", "--solver", "mincurv", "--init", "cl", "--track", "builtin:hairpin",
+                                    "-o", "mincurv.nosuch=1", "--out", str(tmp_path)])
+    assert res.exit_code == 2 and "unknown option 'mincurv.nosuch'" in res.output
+
+
+def test_an_option_of_one_solver_leaves_the_other_solvers_keys_alone():
+    from racebench.harness.planning import TrackResolver, plan_runs
+
+    reg = load_registry()
+
+    def keys(**options):
+        plan = plan_runs(reg, TrackResolver(reg), tracks="builtin:hairpin", initializers="cl",
+                         solvers="qss,mintime", options=options)
+        return {s.solver: s.key for s in plan.specs}
+
+    plain, capped = keys(), keys(**{"mintime.max_iter": "50"})
+    assert plain["qss"] == capped["qss"] and plain["mintime"] != capped["mintime"]
+    assert keys(max_iter="50") == capped  # a plain key goes to the plugins that declare it
+
+
+def test_options_are_listed():
+    out = bench("options", "mintime").output
+    assert "max_iter" in out and "ipopt.*" in out and "IPOPT iteration cap" in out
+    assert "smooth_m2" in bench("list", "initializers", "--options").output
+    assert "cl takes no options" in bench("options", "cl").output
+
+
+def test_inputs_are_checked_up_front(tmp_path, shared_data):
+    cases = [
+        (["--step", "0"], "--step must be > 0"),
+        (["--step", "-1"], "--step must be > 0"),
+        (["--step", "1000", "--track", "builtin:hairpin"], "--step 1000: too coarse for track builtin:hairpin"),
+        (["--track", str(tmp_path / "missing.csv")], "missing.csv"),
+        (["--track", "tum:Monzza"], "did you mean tum:Monza?"),
+        (["--init", "cll"], "did you mean cl?"),
+    ]
+    for args, words in cases:
+        res = CliRunner().invoke(main, ["run", *args, "--out", str(tmp_path), "--name", "u"])
+        assert res.exit_code == 2 and words in res.output, (args, res.output)
+        assert len(res.output.strip().splitlines()) == 1 and "Traceback" not in res.output
+    res = bench("run", "--init", "cl,cl", "--track", "tum:monza", "--out", str(tmp_path), "--name", "case")
+    assert res.exit_code == 0 and "each name runs once" in res.output, res.output
+    table = run_json(tmp_path, "case")
+    assert table.track.tolist() == ["tum:Monza"] and table.initializer.tolist() == ["cl"]
+
+
+def test_bad_vehicle_files_are_one_line(tmp_path):
+    garbage = tmp_path / "garbage.toml"
+    garbage.write_bytes(bytes(range(256)))
+    folder = tmp_path / "x.toml"
+    folder.mkdir()
+    for path, words in [(garbage, "garbage.toml: not a text file"), (folder, "x.toml: is a directory")]:
+        res = CliRunner().invoke(main, ["run", "--vehicle", str(path), "--track", "builtin:hairpin",
+                                        "--out", str(tmp_path)])
+        assert res.exit_code == 2 and words in res.output and "Traceback" not in res.output, res.output
+
+
+def test_exit_code_is_1_when_a_run_fails(tmp_path):
+    res = bench("run", "--init", "cl", "--solver", "qss,mintime", "--track", "builtin:hairpin", "-o", "max_iter=1",
+                "-o", "mintime.step_m=25", "-o", "verify=false", "--out", str(tmp_path), "--name", "f")
+    assert res.exit_code == 1, res.output
+    table = run_json(tmp_path, "f").set_index("solver")
+    assert table.status.to_dict() == {"qss": "ok", "mintime": "failed"}
+    assert "Maximum_Iterations_Exceeded" in table.solver_status["mintime"]
+
+
+def test_resume_finishes_the_stored_plan_and_refuses_another(tmp_path):
+    res = bench("run", "--init", "cl", "--track", "builtin:hairpin,builtin:chicane", "--out", str(tmp_path),
+                "--name", "p")
+    assert res.exit_code == 0
+    (tmp_path / "p" / "runs" / sorted(p.name for p in (tmp_path / "p" / "runs").iterdir())[0]).unlink()
+    again = bench("run", "--resume", "--out", str(tmp_path))  # the latest folder, its own plan
+    assert again.exit_code == 0 and "1 ok, 1 resumed" in again.output, again.output
+    assert len(run_json(tmp_path, "p")) == 2
+    other = CliRunner().invoke(main, ["run", "--resume", "--out", str(tmp_path), "--init", "mc"])
+    assert other.exit_code == 2 and "holds the plan initializers='cl'" in other.output.replace("inits", "initializers")
+
+
+def test_report_on_a_run_without_ok_rows(tmp_path):
+    res = bench("run", "--init", "gt", "--track", "builtin:hairpin", "--out", str(tmp_path), "--name", "s")
+    assert res.exit_code == 0 and "1 skipped" in res.output
+    rep = bench("report", str(tmp_path / "s"))
+    assert rep.exit_code == 0 and "1 skipped; no ok runs, so nothing to compare" in rep.output
+
+
+def test_rows_record_the_grid_actually_used_and_repeats_skip_once(tmp_path):
+    res = bench("run", "--init", "cl,gt", "--track", "builtin:roboracer-l", "--repeat", "2", "--out", str(tmp_path),
+                "--name", "g")
+    assert res.exit_code == 0 and "rep" in res.output
+    table = run_json(tmp_path, "g")
+    ok = table[table.status == "ok"]
+    assert sorted(ok.repetition) == [0, 1] and (ok.step_m == 0.1).all() and (ok.step_requested_m == 2.0).all()
+    assert (table.status == "skipped").sum() == 1  # gt declined once, not per repetition
+    assert (tmp_path / "g" / ok.seed_file.iloc[0]).is_file()
+
+
+def test_ctrl_c_exits_130_and_says_how_to_continue(tmp_path):
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "racebench.harness.cli", "run", "--init", "cl", "--track", "all",
+                             "--out", str(tmp_path), "--name", "i"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    runs = tmp_path / "i" / "runs"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (runs.is_dir() and any(runs.glob("*.json"))):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, out
+    assert "continue with: bench run --resume" in out and "--name i" in out

@@ -58,3 +58,48 @@ def test_unknown_names_list_the_known_ones():
         reg.get("initializers", "nope")
     with pytest.raises(InputError, match=r"unknown vehicle 'tractor'"):
         reg.vehicle("tractor")
+
+
+class Misspelled:
+    @hookimpl
+    def racebench_initialisers(self):  # British spelling: no such hook
+        return []
+
+
+def test_a_misspelled_hook_is_an_error_naming_it():
+    with pytest.raises(PluginError, match="racebench_initialisers"):
+        load_registry(extra_plugins={"typo": Misspelled()})
+
+
+class NoGenerate:
+    name = "half"
+    description = "an initializer without generate()"
+    options = ()
+
+    def skip_reason(self, track, vehicle):
+        return None
+
+
+class OldSignature(NoGenerate):
+    name = "old"
+
+    def generate(self, track, vehicle):
+        return None
+
+
+class Broken:
+    @hookimpl
+    def racebench_initializers(self):
+        return [NoGenerate(), OldSignature()]
+
+
+def test_objects_that_break_the_protocol_are_reported_with_the_plugin():
+    reg = load_registry(extra_plugins={"broken-init": Broken()})
+    assert "half" not in reg.initializers and "old" not in reg.initializers
+    assert "generate() must take 3 arguments" in reg.failed["broken-init"]
+    assert "cl" in reg.initializers
+
+
+def test_plugins_add_commands():
+    reg = load_registry()
+    assert "dataset" in reg.commands and reg.origin[("commands", "dataset")] == "commands.dataset"

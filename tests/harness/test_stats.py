@@ -36,3 +36,22 @@ def test_paired_test_finds_a_consistent_improvement():
 def test_identical_metric_gives_no_p_value():
     res = paired_tests(table(), "lap_time_s").set_index("initializer")
     assert res.loc["mc", "mean_diff"] == 0 and np.isnan(res.loc["mc", "p_wilcoxon"])
+
+
+def test_pairs_stay_within_vehicle_and_solver_settings():
+    big, small = table(), table().assign(vehicle="robo", iterations=lambda f: f.iterations / 10)
+    full = table().assign(solver_options='{"mintime.seed": "full"}', iterations=lambda f: f.iterations * 2)
+    res = paired_tests(pd.concat([big, small, full]), "iterations")
+    assert len(res) == 3 and (res.pairs == 6).all()
+    by = res.set_index(["vehicle", "solver_options"])
+    assert by.loc[("v", ""), "mean_baseline"] == pytest.approx(125.5)
+    assert by.loc[("robo", ""), "mean_baseline"] == pytest.approx(12.55)
+    assert by.loc[("v", '{"mintime.seed": "full"}'), "mean_baseline"] == pytest.approx(251.0)
+
+
+def test_summary_of_a_table_without_ok_rows():
+    frame = pd.DataFrame([dict(solver="s", vehicle="v", track="a", initializer="cl", status="failed"),
+                          dict(solver="s", vehicle="v", track="b", initializer="cl", status="skipped")])
+    s = summarize(frame)
+    assert s.loc[0, "failed"] == 1 and s.loc[0, "skipped"] == 1
+    assert paired_tests(frame, "iterations").empty

@@ -11,9 +11,9 @@ from rich.table import Table
 
 from racebench import hookimpl
 from racebench.data import dataset_dir
-from racebench.dataset.build import LOSS_CHOICES, BuildOptions, build_track, dataset_payload
+from racebench.dataset.build import LOSS_CHOICES, BuildOptions, build_and_write
 from racebench.dataset.cleaning import KEEP_MODES
-from racebench.dataset.files import read_dataset, write_dataset
+from racebench.dataset.files import read_dataset
 from racebench.dataset.quality import STUDY_TABLE_I, TABLE_COLUMNS, _fmt, markdown_table, summary_stats
 from racebench.dataset.registration import SCALE_MODES
 from racebench.dataset.selection import SelectionRules
@@ -80,12 +80,7 @@ def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, 
                 bar.update(task, description=f"{name}: {msg}")
 
             try:
-                say("loading track and session")
-                track = load_track(name, step_m)
-                ses = source.session(name, location, session=session, driver=driver)
-                result = build_track(ses, track, options, progress=say)
-                columns, meta, laps = dataset_payload(result, options)
-                path = write_dataset(name, columns, meta, laps, out)
+                path, result = build_and_write(name, source, location, options, out, progress=say)
                 rows.append(result.quality)
                 for w in result.warnings:
                     bar.console.print(f"[yellow]{name}: {w}[/yellow]")

@@ -1,11 +1,20 @@
 """``gt``: the expert (Formula 1 telemetry) line stored with a track.
 
-Tracks get it from the expert-raceline dataset (``bench dataset build``); a track without one
-is skipped with a reason, not failed.
+Tracks get it from the expert-raceline dataset. Before a ``bench run`` with ``gt``, the lines
+of the asked-for circuits that the shared race telemetry covers are built once if missing
+(``bench dataset build`` does it by hand, with every option); a track without one is skipped
+with a reason, not failed.
 """
 
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
 from racebench import hookimpl
+from racebench.dataset.build import BuildOptions, build_and_write
+from racebench.dataset.files import read_dataset
+from racebench.errors import RacebenchError
 from racebench.raceline import Raceline
+
+SOURCE = "f1-race"
 
 
 class GroundTruth:
@@ -26,3 +35,30 @@ class GroundTruth:
 @hookimpl
 def racebench_initializers():
     return [GroundTruth()]
+
+
+@hookimpl
+def racebench_before_runs(tracks, initializers, registry, console):
+    source = registry.telemetry_sources.get(SOURCE)
+    location = source.default_location() if source is not None and "gt" in initializers else None
+    if not location:
+        return False
+    covered = set(source.tracks(location))
+    missing = [t[4:] for t in tracks if t.startswith("tum:") and t[4:] in covered and read_dataset(t[4:]) is None]
+    if not missing:
+        return False
+    console.print(f"notice: building the expert lines (gt) of {len(missing)} circuits from the Formula 1 "
+                  f"telemetry in {location} (once; see 'bench dataset build')", highlight=False)
+    f1 = registry.vehicles.get("f1")
+    options = BuildOptions(mc_width_m=f1.optimization_width_m if f1 else None)
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=console, transient=True) as bar:
+        task = bar.add_task("expert lines", total=len(missing))
+        for name in missing:
+            try:
+                build_and_write(name, source, location, options,
+                                progress=lambda msg, name=name: bar.update(task, description=f"gt {name}: {msg}"))
+            except RacebenchError as exc:
+                console.print(f"gt {name}: not built ({exc})", highlight=False)
+            bar.advance(task)
+    return True

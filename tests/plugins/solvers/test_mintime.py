@@ -72,7 +72,7 @@ def test_solution_holds_on_a_finer_grid_and_its_lap_time_is_consistent(norisring
     assert {"build", "ipopt", "function_evals", "total"} <= set(result.timings_s)
     assert result.timings_s["function_evals"] < result.timings_s["ipopt"] < result.timings_s["total"]
     assert len(result.history) == result.iterations + 1
-    assert {"iter", "objective", "inf_pr", "inf_du"} <= set(result.history[0])
+    assert {"iteration", "objective", "inf_pr", "inf_du"} <= set(result.history[0])
     assert result.history[-1]["inf_pr"] < 1e-6
     for name in ("n_m", "delta_rad", "f_drive_n", "f_brake_n", "gamma_y_n", "beta_rad", "ay_mps2"):
         assert line.extra[name].shape == line.d_m.shape

@@ -1,13 +1,10 @@
-"""TUM database tracks: loading, TUM's raceline as its own line, fetching from an archive."""
-
-import zipfile
+"""The tum track plugin: loading, TUM's raceline as its own line."""
 
 import numpy as np
 import pytest
 
 from racebench.errors import InputError
 from racebench.plugins.tracks.tum import TumTracks
-from racebench.tumdb import fetch_database
 
 
 def test_names_and_load(shared_data):
@@ -48,36 +45,3 @@ def test_missing_database(monkeypatch, tmp_path):
     assert TumTracks().names() == []
     with pytest.raises(InputError, match="bench tracks fetch tum"):
         TumTracks().load("Monza", 2.0)
-
-
-def make_archive(shared_data, path, tracks=("Monza", "Spa")):
-    """A zip laid out like GitHub's archive of the repository (top folder + tracks/racelines)."""
-    db = shared_data / "tracks" / "tum-racetrack-database"
-    with zipfile.ZipFile(path, "w") as z:
-        for name in tracks:
-            z.write(db / "tracks" / f"{name}.csv", f"racetrack-database-master/tracks/{name}.csv")
-            z.write(db / "racelines" / f"{name}.csv", f"racetrack-database-master/racelines/{name}.csv")
-        z.write(db / "LICENSE", "racetrack-database-master/LICENSE")
-        z.writestr("racetrack-database-master/README.md", "readme")
-    return path
-
-
-def test_fetch_from_local_archive_into_cache(shared_data, tmp_path, monkeypatch):
-    archive = make_archive(shared_data, tmp_path / "master.zip")
-    monkeypatch.setenv("RACEBENCH_DATA", str(tmp_path / "empty"))  # only the cache remains
-    folder = fetch_database(str(archive))
-    assert sorted(p.name for p in (folder / "tracks").iterdir()) == ["Monza.csv", "Spa.csv"]
-    assert (folder / "LICENSE").is_file() and not (folder / "README.md").exists()
-    assert TumTracks().names() == ["Monza", "Spa"]
-    assert "tum-raceline" in TumTracks().load("Spa", 2.0).lines
-
-
-def test_fetch_rejects_a_wrong_archive(tmp_path):
-    bad = tmp_path / "bad.zip"
-    with zipfile.ZipFile(bad, "w") as z:
-        z.writestr("x/readme.txt", "hi")
-    with pytest.raises(InputError, match="no tracks/"):
-        fetch_database(str(bad))
-    (tmp_path / "notzip.zip").write_bytes(b"not a zip")
-    with pytest.raises(InputError, match="cannot fetch"):
-        fetch_database(str(tmp_path / "notzip.zip"))
