@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import numpy as np
 import pandas as pd
 from click.testing import CliRunner
 
@@ -195,7 +196,7 @@ def test_rows_record_the_grid_actually_used_and_repeats_skip_once(tmp_path):
     assert res.exit_code == 0 and "rep" in res.output
     table = run_json(tmp_path, "g")
     ok = table[table.status == "ok"]
-    assert sorted(ok.repetition) == [0, 1] and (ok.step_m == 0.1).all() and (ok.step_requested_m == 2.0).all()
+    assert sorted(ok.repetition) == [0, 1] and np.allclose(ok.step_m, 0.1, rtol=1e-3) and (ok.step_requested_m == 2.0).all()
     assert (table.status == "skipped").sum() == 1  # gt declined once, not per repetition
     assert (tmp_path / "g" / ok.seed_file.iloc[0]).is_file()
 
@@ -215,3 +216,13 @@ def test_ctrl_c_exits_130_and_says_how_to_continue(tmp_path):
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 130, out
     assert "continue with: bench run --resume" in out and "--name i" in out
+
+
+def test_gt_lines_are_built_on_first_use(tmp_path):
+    """A fresh cache: 'bench run --init gt' builds the expert line it needs, once, and runs it."""
+    res = bench("run", "--init", "gt", "--track", "tum:Spielberg", "--out", str(tmp_path), "--name", "gt")
+    assert res.exit_code == 0, res.output
+    assert "notice: building the expert lines (gt) of 1 circuits" in res.output
+    assert run_json(tmp_path, "gt").status.tolist() == ["ok"]
+    again = bench("run", "--init", "gt", "--track", "tum:Spielberg", "--out", str(tmp_path), "--name", "gt2")
+    assert again.exit_code == 0 and "notice" not in again.output

@@ -15,3 +15,15 @@ def test_plot_lines_writes_a_png(tmp_path):
                      zoom_s_m=(0.0, 50.0))
     data = out.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+
+
+def test_each_seed_keeps_its_colour_and_iqp_histories_get_their_own_axis(tmp_path):
+    import pandas as pd
+
+    from racebench.harness.plots import plot_convergence, seed_color
+
+    assert seed_color("mc (81.2 s)") == seed_color("mc") != seed_color("cl")
+    assert seed_color("my-seed") == seed_color("my-seed (3 s)")
+    iqp = pd.DataFrame({"iteration": [0, 1, 2], "objective": [3.0, 2.0, 1.9], "dkappa_max_radpm": [1e-1, 1e-2, 1e-4]})
+    path = plot_convergence({"mc": iqp}, tmp_path / "c.png", iteration="IQP iteration")
+    assert path.read_bytes()[:4] == b"\x89PNG"
