@@ -7,6 +7,7 @@ anything runs); 130 interrupted (finished runs are kept: ``--resume`` continues)
 from __future__ import annotations
 
 import functools
+import os
 import sys
 from datetime import datetime
 from pathlib import Path
@@ -161,8 +162,22 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
 @click.option("--name", "run_name", default=None, help="Run name (sub-folder of --out). Default: a timestamp.")
 @click.option("--resume", is_flag=True,
               help="Finish a run folder's stored plan (default: the latest run); failed runs are retried.")
+@click.option("--workers", type=click.IntRange(1), default=1, show_default=True,
+              help="Worker processes on this machine (N > 1: a local dask cluster).")
+@click.option("--executor", "executor_name", type=click.Choice(["auto", "sequential", "local", "dask", "slurm"]),
+              default="auto", show_default=True,
+              help="Where runs execute: auto = sequential, or local with --workers N > 1; dask = --scheduler; "
+                   "slurm = dask-jobqueue (docs/distributed.md).")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT", help="The dask scheduler of --executor dask.")
+@click.option("--slurm", "slurm_pairs", multiple=True, metavar="KEY=VALUE",
+              help="SLURM setting of --executor slurm: queue, account, walltime, cores, memory, processes, jobs, ...")
+@click.option("--threads-per-worker", type=click.IntRange(1), default=None,
+              help="BLAS/OpenMP/torch threads of each worker (default: cores / workers).")
+@click.option("--retries", type=click.IntRange(0), default=1, show_default=True,
+              help="Times a run is retried when its worker process dies (then it is recorded as failed).")
 @click.pass_context
-def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, option_pairs, out_dir, run_name, resume):
+def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, option_pairs, out_dir, run_name, resume,
+        workers, executor_name, scheduler, slurm_pairs, threads_per_worker, retries):
     """Run the cross product tracks × vehicles × initializers × solvers and record every run.
 
     Exit codes: 0 all ok or skipped, 1 some run failed, 2 bad input, 130 interrupted.
@@ -195,21 +210,25 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, option
         plan = make_plan()
     for notice in plan.notices:
         console.print(f"[yellow]notice:[/] {escape(notice)}", highlight=False)
+    executor = make_executor(executor_name, reg, workers=workers, scheduler=scheduler, retries=retries,
+                             slurm=_parse_options(slurm_pairs), threads_per_worker=threads_per_worker)
     with store.lock():
         if not resume and store.rows():
             raise RacebenchError(f"{store.root} already holds {len(store.rows())} runs: use --resume or another --name")
         if stored is None:
             store.write_plan({"command": {k: v for k, v in args.items()}, "keys": plan.keys})
-        console.print(f"[bold]{len(plan.items)} runs[/] → {store.root}")
+        console.print(f"[bold]{len(plan.items)} runs[/] → {store.root}"
+                      + (f" on {executor.workers} {executor.name} workers" if executor.workers > 1 else ""))
         records = []
         try:
             with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                           console=console, transient=False) as progress:
                 task = progress.add_task("starting", total=len(plan.items))
                 records = run_plan(
-                    plan, reg, store, run_name=run_name, resume=resume,
+                    plan, reg, store, run_name=run_name, resume=resume, executor=executor,
                     on_start=lambda spec: progress.update(
-                        task, description=f"{spec.track} · {spec.initializer} → {spec.solver}"),
+                        task, description=f"{spec.track} · {spec.initializer} → {spec.solver}"
+                        if executor.workers == 1 else f"{executor.workers} workers"),
                     on_done=lambda rec: progress.advance(task),
                 )
         except KeyboardInterrupt:
@@ -224,6 +243,31 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, option
     console.print(", ".join(f"{n} {s}" for s, n in counts.items() if n) + f"; results: {store.table_path}")
     if any(r.status == Status.FAILED for r in records):
         sys.exit(EXIT_FAILED)
+
+
+def make_executor(name: str, registry, *, workers: int = 1, scheduler: str | None = None, retries: int = 1,
+                  slurm: dict | None = None, threads_per_worker: int | None = None):
+    """The executor the command line asks for (see racebench.harness.executors)."""
+    from racebench.harness import executors
+
+    if name == "auto":
+        name = "local" if workers > 1 else "sequential"
+    if name != "dask" and scheduler:
+        raise InputError("--scheduler goes with --executor dask")
+    if name != "slurm" and slurm:
+        raise InputError("--slurm goes with --executor slurm")
+    threads = threads_per_worker or max(1, (os.cpu_count() or 1) // workers)
+    if name == "sequential":
+        if workers > 1:
+            raise InputError("--executor sequential runs one worker: leave out --workers")
+        return executors.SequentialExecutor(registry)
+    if name == "local":
+        return executors.local_dask(workers, threads, retries)
+    if name == "dask":
+        if not scheduler:
+            raise InputError("--executor dask needs --scheduler tcp://HOST:PORT")
+        return executors.remote_dask(scheduler, threads_per_worker or 1)
+    return executors.slurm_dask(slurm or {}, threads_per_worker or 1)
 
 
 def _resume_args(stored: dict, args: dict, given: list[str], root: Path) -> dict:
@@ -296,6 +340,11 @@ def report(run_dir, baseline, plots):
         console.print(f"{run_dir}: " + ", ".join(f"{n} {s}" for s, n in counts.items())
                       + "; no ok runs, so nothing to compare")
         return
+    for col, what in (("machine", "hosts"), ("workers", "worker counts")):
+        values = frame.loc[frame.status == "ok", col].dropna().unique() if col in frame else []
+        if len(values) > 1:
+            console.print(f"[yellow]warning:[/] the timings mix {what} ({', '.join(map(str, values))}): "
+                          f"compare times only within one", highlight=False)
     summary = summarize(frame)
     table = Table(title=f"{run_dir}: mean ± std over ok runs", title_justify="left")
     for col in ["solver", "vehicle", "init", "ok", "failed", "skipped", "iterations", "solve [s]", "lap [s]"]:

@@ -1,28 +1,45 @@
 """Executors: where the runs of a plan execute. The runner hands one a picklable job and specs.
 
-An executor yields each run's :class:`RunRecord` as it completes (any order); the job writes
-the run's files itself, so results reach the run folder the same way whatever executes them.
-Sequential execution is the default; process pools and clusters plug in here.
+An executor yields each run's :class:`RunRecord` as it completes (any order); the job
+(:func:`racebench.harness.runner.run_one` bound to the run folder) writes the run's files
+itself, in whatever process runs it, so results reach the folder the same way whatever
+executes them, and ``--resume`` works across executors.
+
+- :class:`SequentialExecutor`: one run after another in this process (the default).
+- :class:`DaskExecutor`: a dask.distributed cluster: local worker processes (``--workers N``),
+  an existing scheduler (``--executor dask --scheduler tcp://HOST:PORT``) or SLURM jobs through
+  dask-jobqueue (``--executor slurm``). Each worker runs one run at a time with its BLAS/OpenMP
+  threads limited; CasADi, IPOPT and torch objects are built inside the worker, never pickled.
+  A worker that dies mid-run is replaced by dask; its run is retried ``retries`` times and then
+  recorded as failed with the reason.
 """
 
 from __future__ import annotations
 
-from typing import Callable, Iterable, Iterator, Protocol
+import os
+from typing import Any, Callable, Iterable, Iterator, Protocol
 
+from racebench.errors import InputError
 from racebench.harness.planning import RunSpec
 from racebench.harness.plugins import Registry
 from racebench.harness.records import RunRecord
 
 Job = Callable[..., RunRecord]
 """``job(spec, registry=None) -> RunRecord``: :func:`racebench.harness.runner.run_one` bound to a folder."""
+OnStart = Callable[[RunSpec], None]
+OnLost = Callable[[RunSpec, str], RunRecord]
+"""Records a run whose worker died, with the reason (the runner writes it as failed)."""
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VECLIB_MAXIMUM_THREADS",
+                    "NUMEXPR_NUM_THREADS")
 
 
 class Executor(Protocol):
     name: str
     workers: int
+    threads_per_worker: int
 
-    def map(self, job: Job, specs: Iterable[RunSpec],
-            on_start: Callable[[RunSpec], None] | None = None) -> Iterator[RunRecord]:
+    def map(self, job: Job, specs: Iterable[RunSpec], on_start: OnStart | None = None,
+            on_lost: OnLost | None = None) -> Iterator[RunRecord]:
         """Run ``job`` on every spec, yielding records as they complete."""
 
 
@@ -31,13 +48,153 @@ class SequentialExecutor:
 
     name = "sequential"
     workers = 1
+    threads_per_worker = 0  # whatever the process has
 
     def __init__(self, registry: Registry | None = None):
         self.registry = registry
 
-    def map(self, job: Job, specs: Iterable[RunSpec],
-            on_start: Callable[[RunSpec], None] | None = None) -> Iterator[RunRecord]:
+    def map(self, job: Job, specs: Iterable[RunSpec], on_start: OnStart | None = None,
+            on_lost: OnLost | None = None) -> Iterator[RunRecord]:
         for spec in specs:
             if on_start:
                 on_start(spec)
             yield job(spec, registry=self.registry)
+
+
+def thread_environment(threads: int) -> dict[str, str]:
+    """Environment variables that cap BLAS/OpenMP threads in a worker process."""
+    return {name: str(threads) for name in THREAD_VARIABLES}
+
+
+class LimitedJob:
+    """Wraps the job on a worker: caps BLAS/OpenMP and torch threads once per process."""
+
+    _limited_in_pid: int | None = None
+
+    def __init__(self, job: Job, threads: int):
+        self.job, self.threads = job, threads
+
+    def __call__(self, spec: RunSpec) -> RunRecord:
+        if LimitedJob._limited_in_pid != os.getpid():
+            os.environ.update(thread_environment(self.threads))
+            try:
+                from threadpoolctl import threadpool_limits
+
+                threadpool_limits(self.threads)
+            except ImportError:  # the env variables still hold for libraries loaded later
+                pass
+            import sys
+
+            if "torch" in sys.modules:
+                sys.modules["torch"].set_num_threads(self.threads)
+            LimitedJob._limited_in_pid = os.getpid()
+        return self.job(spec)
+
+
+class DaskExecutor:
+    """Runs on a dask.distributed cluster; ``client_factory`` returns (client, closer)."""
+
+    def __init__(self, name: str, client_factory: Callable[[], tuple[Any, Callable[[], None]]],
+                 workers: int, threads_per_worker: int = 1):
+        self.name, self.client_factory = name, client_factory
+        self.workers, self.threads_per_worker = workers, threads_per_worker
+
+    def map(self, job: Job, specs: Iterable[RunSpec], on_start: OnStart | None = None,
+            on_lost: OnLost | None = None) -> Iterator[RunRecord]:
+        from distributed import as_completed
+        from distributed.scheduler import KilledWorker
+
+        specs = list(specs)
+        if not specs:
+            return
+        client, close = self.client_factory()
+        try:
+            work = LimitedJob(job, self.threads_per_worker)
+            futures = {client.submit(work, spec, key=f"racebench-run-{spec.key}", pure=False): spec for spec in specs}
+            if on_start:
+                on_start(specs[0])
+            for future in as_completed(futures):
+                spec = futures.pop(future)
+                try:
+                    record = future.result()
+                except KilledWorker:
+                    if on_lost is None:
+                        raise
+                    record = on_lost(spec, "the worker process died during the run (dask KilledWorker)")
+                future.release()  # nothing of a finished run stays on a worker to be lost or recomputed
+                yield record
+        finally:
+            close()
+
+
+def local_dask(workers: int, threads_per_worker: int = 1, retries: int = 1) -> DaskExecutor:
+    """``--workers N``: N worker processes on this machine (a dask LocalCluster)."""
+    def factory():
+        import dask
+        from distributed import Client, LocalCluster
+
+        with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, env=thread_environment(threads_per_worker))
+        client = Client(cluster)
+        return client, lambda: (client.close(), cluster.close())
+
+    return DaskExecutor("local", factory, workers, threads_per_worker)
+
+
+def remote_dask(scheduler: str, threads_per_worker: int = 1) -> DaskExecutor:
+    """``--executor dask --scheduler tcp://HOST:PORT``: an existing dask.distributed cluster.
+
+    Its workers must have racebench and the plugins installed and see the run folder (shared
+    storage); retries of runs whose worker died follow the scheduler's own allowed-failures.
+    """
+    from distributed import Client
+
+    try:
+        probe = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError) as exc:
+        raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    workers = sum(w.get("nthreads", 1) for w in probe.scheduler_info()["workers"].values()) or 1
+    return DaskExecutor("dask", lambda: (probe, probe.close), workers, threads_per_worker)
+
+
+SLURM_KEYS = {"queue": str, "account": str, "walltime": str, "cores": int, "memory": str, "processes": int,
+              "jobs": int, "job_extra_directives": str, "local_directory": str, "python": str}
+"""``--slurm KEY=VALUE`` settings (others come from dask-jobqueue's config, ``jobqueue.slurm``)."""
+
+
+def slurm_cluster(settings: dict[str, str], threads_per_worker: int = 1):
+    """A dask-jobqueue SLURMCluster from ``--slurm`` settings over dask-jobqueue's config file."""
+    try:
+        from dask_jobqueue import SLURMCluster
+    except ImportError:
+        raise InputError("--executor slurm needs dask-jobqueue (pip install dask-jobqueue)") from None
+    kwargs: dict[str, Any] = {}
+    for key, text in settings.items():
+        if key not in SLURM_KEYS:
+            raise InputError(f"--slurm {key}=...: unknown setting (known: {', '.join(SLURM_KEYS)})")
+        try:
+            kwargs[key] = SLURM_KEYS[key](text)
+        except ValueError:
+            raise InputError(f"--slurm {key}={text!r}: must be a whole number") from None
+    jobs = kwargs.pop("jobs", 1)
+    if "job_extra_directives" in kwargs:
+        kwargs["job_extra_directives"] = kwargs["job_extra_directives"].split(";")
+    prologue = [f"export {k}={v}" for k, v in thread_environment(threads_per_worker).items()]
+    cluster = SLURMCluster(job_script_prologue=prologue, **kwargs)
+    return cluster, jobs
+
+
+def slurm_dask(settings: dict[str, str], threads_per_worker: int = 1) -> DaskExecutor:
+    """``--executor slurm``: worker jobs submitted to SLURM by dask-jobqueue."""
+    cluster, jobs = slurm_cluster(settings, threads_per_worker)
+    processes = max(1, int(getattr(cluster, "_job_kwargs", {}).get("processes") or 1))
+
+    def factory():
+        from distributed import Client
+
+        cluster.scale(jobs=jobs)
+        client = Client(cluster)
+        return client, lambda: (client.close(), cluster.close())
+
+    return DaskExecutor("slurm", factory, jobs * processes, threads_per_worker)

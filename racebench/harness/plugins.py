@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import difflib
 import importlib
 import inspect
+import os
 import re
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
@@ -19,6 +21,9 @@ from racebench.types import Initializer, Solver, TrackProvider
 from racebench.vehicle import Vehicle, load_vehicle
 
 ENTRY_POINT_GROUP = "racebench"
+PLUGINS_ENV = "RACEBENCH_PLUGINS"
+"""Comma-separated modules to load as plugins besides the entry points (like pytest's ``-p``):
+for trying a plugin without installing it; worker processes inherit it."""
 
 BUILTIN_PLUGINS: dict[str, str] = {
     "tracks.builtin": "racebench.plugins.tracks.builtin",
@@ -62,8 +67,6 @@ class Registry:
     def get(self, kind: str, name: str):
         table = getattr(self, kind)
         if name not in table:
-            import difflib
-
             what = kind.rstrip('s').replace('_', ' ')
             close = difflib.get_close_matches(name, list(table), n=1)
             hint = f"; did you mean {close[0]}?" if close else ""
@@ -85,6 +88,8 @@ def make_plugin_manager(extra_plugins: dict[str, object] | None = None) -> tuple
     sources = [(name, "builtin", lambda mod=mod: importlib.import_module(mod)) for name, mod in BUILTIN_PLUGINS.items()]
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         sources.append((ep.name, ep.value, ep.load))
+    for mod in filter(None, (m.strip() for m in os.environ.get(PLUGINS_ENV, "").split(","))):
+        sources.append((mod, PLUGINS_ENV, lambda mod=mod: importlib.import_module(mod)))
     for name, _where, load in sources:
         try:
             _register(pm, load(), name)

@@ -97,6 +97,13 @@ class ResultStore:
                 continue  # a foreign or damaged file: never fatal, never overwritten
         return out
 
+    def record(self, key: str) -> RunRecord | None:
+        """The stored record of one run, or None."""
+        try:
+            return RunRecord.from_row(json.loads(self.run_path(key).read_text()))
+        except (OSError, json.JSONDecodeError, ValueError, TypeError):
+            return None
+
     def records(self) -> list[RunRecord]:
         return [RunRecord.from_row(r) for r in self.rows()]
 
@@ -154,6 +161,25 @@ class ResultStore:
         finally:
             fcntl.flock(fh, fcntl.LOCK_UN)
             fh.close()
+
+    def claim_path(self, key: str) -> Path:
+        return self.root / "runs" / f".{key}.claim"
+
+    def claim(self, key: str) -> None:
+        """Mark a run as being executed (by this process on this host), until :meth:`release`."""
+        import socket
+
+        atomic_write_bytes(self.claim_path(key), json.dumps({"pid": os.getpid(), "host": socket.gethostname()}).encode())
+
+    def release(self, key: str) -> None:
+        self.claim_path(key).unlink(missing_ok=True)
+
+    def claimant(self, key: str) -> dict | None:
+        """Who claimed a run that has not finished, or None."""
+        try:
+            return json.loads(self.claim_path(key).read_text())
+        except (OSError, json.JSONDecodeError):
+            return None
 
     @property
     def plan_path(self) -> Path:

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import time
 import traceback
+import uuid
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable
@@ -43,12 +45,23 @@ def new_record(spec: RunSpec, run_name: str, status: Status = Status.FAILED, mes
     )
 
 
-def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Registry | None = None) -> RunRecord:
-    """Execute one run and write its files; never raises for a plugin's failure."""
+def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Registry | None = None,
+            context: dict[str, str] | None = None) -> RunRecord:
+    """Execute one run and write its files; never raises for a plugin's failure.
+
+    ``context`` (executor, workers, threads per worker) goes into the row beside the machine
+    and its load at the start, so timings say under which conditions they were taken.
+    """
     registry = registry or _process_registry()
     store = ResultStore(store_root)
+    batch = (context or {}).get("batch")
+    done = store.record(spec.key)
+    if batch and done is not None and done.machine.get("batch") == batch:
+        return done  # an executor re-sent a run this invocation already did (its result got lost)
+    store.claim(spec.key)
     t_start = time.perf_counter()
     rec = new_record(spec, run_name)
+    rec.machine.update({**(context or {}), "load_1min_start": f"{os.getloadavg()[0]:.2f}"})
     line = seed = history = None
     try:
         track = TrackResolver(registry).load(spec.track, spec.step_m)
@@ -77,7 +90,9 @@ def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Regi
         rec.status, rec.message = Status.FAILED, f"{type(exc).__name__}: {exc}"
         rec.traceback = traceback.format_exc(limit=8)
     rec.total_time_s = time.perf_counter() - t_start
-    return store.write_run(rec, line, history, seed)
+    store.write_run(rec, line, history, seed)
+    store.release(spec.key)
+    return rec
 
 
 def run_plan(plan: Plan, registry: Registry, store: ResultStore, *, run_name: str, resume: bool = False,
@@ -108,12 +123,39 @@ def run_plan(plan: Plan, registry: Registry, store: ResultStore, *, run_name: st
                 finish(store.write_run(new_record(spec, run_name, Status.SKIPPED, item.reason)))
             else:
                 todo.append(spec)
-        job = functools.partial(run_one, store_root=str(store.root), run_name=run_name)
-        for rec in executor.map(job, todo, on_start=on_start):
+        context = {"batch": uuid.uuid4().hex[:12], "executor": executor.name, "workers": str(executor.workers),
+                   "threads_per_worker": str(getattr(executor, "threads_per_worker", 0) or "")}
+        job = functools.partial(run_one, store_root=str(store.root), run_name=run_name, context=context)
+        for rec in executor.map(job, longest_first(todo, registry), on_start=on_start,
+                                on_lost=functools.partial(_lost_record, store, run_name, context["batch"])):
             finish(rec)
     finally:
         store.consolidate()
     return [records[k] for k in plan.keys if k in records]
+
+
+SOLVER_COST = {"mintime": 100.0, "mincurv": 3.0}
+"""Relative cost per grid point of a solver's run (others: 1), for longest-first ordering."""
+
+
+def longest_first(specs: list[RunSpec], registry: Registry) -> list[RunSpec]:
+    """Expensive runs first (minimum-time solves on long tracks), so a batch does not end on
+    one straggler; ties keep the plan order."""
+    def cost(spec: RunSpec) -> float:
+        track = registry.loaded_tracks.get((spec.track, spec.step_m))
+        points = track.n_points if track is not None else 1
+        return SOLVER_COST.get(spec.solver, 1.0) * points
+    return sorted(specs, key=cost, reverse=True)
+
+
+def _lost_record(store: ResultStore, run_name: str, batch: str, spec: RunSpec, reason: str) -> RunRecord:
+    """A run whose worker died: its record if the run had finished (only the result was lost),
+    else failed with the reason (never a half-written file)."""
+    done = store.record(spec.key)
+    if done is not None and done.machine.get("batch") == batch:
+        return done
+    store.release(spec.key)
+    return store.write_run(new_record(spec, run_name, Status.FAILED, reason))
 
 
 def _announce(registry: Registry, rec: RunRecord, root: Path) -> None:

@@ -1,0 +1,79 @@
+"""Executors: a dask cluster of two local worker processes gives the sequential rows; dead workers."""
+
+import pandas as pd
+import pytest
+
+from racebench.harness.executors import DaskExecutor, local_dask
+from racebench.harness.planning import TrackResolver, plan_runs
+from racebench.harness.plugins import PLUGINS_ENV, load_registry
+from racebench.harness.results import ResultStore
+from racebench.harness.runner import run_plan
+
+TRACKS = "builtin:hairpin,builtin:chicane,builtin:sweepers"
+TIMING = ("init_time_s", "solve_time_s", "total_time_s", "timestamp", "time_solve_s", "time_qss_s", "time_qp_s",
+          "time_linearize_s", "time_mincurv_s", "executor", "workers", "threads_per_worker", "load_1min_start", "batch")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """Two worker processes, no retries: a run whose worker dies is recorded as failed."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    mp = pytest.MonkeyPatch()
+    mp.setenv(PLUGINS_ENV, "tests.harness.crash_plugin")
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        lc = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    client = Client(lc)
+    yield DaskExecutor("local", lambda: (client, lambda: None), workers=2)
+    client.close()
+    lc.close()
+    mp.undo()
+
+
+def comparable(store: ResultStore) -> pd.DataFrame:
+    frame = pd.read_parquet(store.table_path)
+    return frame.drop(columns=[c for c in TIMING if c in frame]).sort_values("run_key").reset_index(drop=True)
+
+
+def run(tmp_path, name, solvers, executor=None, resume=False, inits="cl,mc"):
+    reg = load_registry()
+    plan = plan_runs(reg, TrackResolver(reg), tracks=TRACKS, initializers=inits, solvers=solvers)
+    store = ResultStore(tmp_path / name)
+    return store, run_plan(plan, reg, store, run_name="same", executor=executor, resume=resume)
+
+
+def test_two_workers_give_the_sequential_rows(cluster, tmp_path):
+    seq, _ = run(tmp_path, "seq", "qss,mincurv")
+    par, records = run(tmp_path, "par", "qss,mincurv", cluster)
+    assert len(records) == 12 and {r.machine["workers"] for r in records} == {"2"}
+    pd.testing.assert_frame_equal(comparable(seq), comparable(par))
+    for key in comparable(seq).run_key:  # the lines too, bit for bit
+        pd.testing.assert_frame_equal(seq.line(key), par.line(key))
+
+
+def test_a_dead_worker_fails_its_run_and_the_rest_is_there(cluster, tmp_path, monkeypatch):
+    store, records = run(tmp_path, "dead", "crash,qss", cluster, inits="cl")
+    by = {(r.track, r.solver): r for r in records}
+    assert len(records) == 6 == len(store.rows()) == len({r.run_key for r in records})
+    dead = by[("builtin:chicane", "crash")]
+    assert dead.status == "failed" and "worker process died" in dead.message
+    assert all(r.status == "ok" for k, r in by.items() if k != ("builtin:chicane", "crash")), [(k, r.message) for k, r in by.items()]
+    assert not list((tmp_path / "dead" / "runs").glob(".*.claim")) and not list((tmp_path / "dead").rglob("*.tmp"))
+
+
+def test_resume_across_executors_runs_only_what_is_missing(cluster, tmp_path):
+    store, first = run(tmp_path, "r", "qss", cluster)
+    for rec in first[:2]:
+        store.run_path(rec.run_key).unlink()
+    _, again = run(tmp_path, "r", "qss", resume=True)  # sequential finishes the distributed run
+    assert sorted(r.shown_status for r in again) == ["ok", "ok"] + ["resumed"] * 4
+    assert {r.run_key for r in again if not r.resumed} == {r.run_key for r in first[:2]}
+    assert len(pd.read_parquet(store.table_path)) == 6
+
+
+def test_a_run_whose_worker_dies_once_is_retried(tmp_path, monkeypatch):
+    monkeypatch.setenv(PLUGINS_ENV, "tests.harness.crash_plugin")
+    monkeypatch.setenv("RACEBENCH_TEST_CRASH_MARKER", str(tmp_path / "died-once"))
+    _, records = run(tmp_path, "retry", "crash", local_dask(2, retries=1), inits="cl")
+    assert [r.status for r in records] == ["ok"] * 3 and (tmp_path / "died-once").exists()
