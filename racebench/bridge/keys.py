@@ -1,0 +1,103 @@
+"""Key expressions and sample attachments.
+
+Three families of keys carry a line:
+
+* racebench's own, JSON: ``racebench/<vehicle>/raceline`` (default); its liveliness token is
+  ``racebench/<vehicle>/raceline/@planner`` and the same key answers queries with the latest line.
+* rmw_zenoh (ROS 2 with the zenoh RMW), CDR: ``<domain_id>/<fully qualified topic, no leading
+  slash>/<DDS type name>/<type hash>``, e.g.
+  ``0/global_waypoints/f110_msgs::msg::dds_::WpntArray_/RIHS01_745a…``.
+* zenoh-bridge-ros2dds (DDS behind a bridge), CDR: the plain topic name without its leading
+  slash, prefixed by the bridge's namespace if it has one: ``global_waypoints``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import struct
+from dataclasses import asdict, dataclass
+
+from racebench.errors import InputError
+
+_CHUNK = re.compile(r"^[A-Za-z0-9_.\-:%@]+$")
+
+
+def check_key(key: str, what: str = "key") -> str:
+    """A concrete key expression (no wildcards, no empty chunks)."""
+    chunks = key.split("/")
+    if not key or any(not c or not _CHUNK.match(c) for c in chunks):
+        raise InputError(f"{what} '{key}' is not a valid zenoh key (chunks of [A-Za-z0-9_.-:%@], no '*', '$', '?', '#')")
+    return key
+
+
+def default_key(vehicle: str) -> str:
+    return check_key(f"racebench/{vehicle or 'car'}/raceline")
+
+
+def liveliness_key(key: str) -> str:
+    return f"{key}/@planner"
+
+
+def _topic(topic: str, namespace: str = "") -> str:
+    parts = [p for p in (namespace.strip("/"), topic.strip("/")) if p]
+    if not parts:
+        raise InputError("topic: must not be empty")
+    return "/".join(parts)
+
+
+def rmw_zenoh_key(topic: str, ros_type: str, *, domain_id: int = 0, namespace: str = "") -> str:
+    """rmw_zenoh's data key of a topic (see the module docstring)."""
+    from racebench.bridge.ros import dds_type_name, type_hash
+
+    if domain_id < 0 or domain_id > 232:
+        raise InputError(f"domain_id must be in 0..232 (got {domain_id})")
+    return check_key(f"{domain_id}/{_topic(topic, namespace)}/{dds_type_name(ros_type)}/{type_hash(ros_type)}",
+                     "rmw_zenoh key")
+
+
+def ros2dds_key(topic: str, *, namespace: str = "") -> str:
+    """zenoh-bridge-ros2dds' key of a topic: its name, no leading slash, bridge namespace first."""
+    return check_key(_topic(topic, namespace), "ros2dds key")
+
+
+# ---------------------------------------------------------------------------- attachments
+@dataclass(frozen=True)
+class Attachment:
+    """What every racebench sample carries besides its payload (JSON in the zenoh attachment)."""
+
+    publisher_id: str
+    """Random per publisher instance: a new id means the publisher restarted."""
+    seq: int
+    """0, 1, 2, ... per publisher; a jump means lost samples."""
+    stamp_ns: int
+    """Publication time, ns since the UNIX epoch."""
+    sha256: str
+    """SHA-256 of the payload bytes."""
+    encoding: str = "json"
+
+    def to_bytes(self) -> bytes:
+        return json.dumps(asdict(self), separators=(",", ":")).encode()
+
+    @classmethod
+    def from_bytes(cls, data: bytes | None) -> "Attachment | None":
+        if not data:
+            return None
+        try:
+            d = json.loads(data)
+            return cls(str(d["publisher_id"]), int(d["seq"]), int(d["stamp_ns"]), str(d["sha256"]),
+                       str(d.get("encoding", "json")))
+        except (ValueError, KeyError, TypeError):
+            return None
+
+
+def rmw_attachment(seq: int, stamp_ns: int, gid: bytes) -> bytes:
+    """rmw_zenoh's attachment: int64 seq, int64 stamp [ns] (little endian), 1-byte GID length, GID."""
+    if len(gid) != 16:
+        raise InputError(f"gid must be 16 bytes (got {len(gid)})")
+    return struct.pack("<qqB", seq, stamp_ns, 16) + gid
+
+
+def parse_rmw_attachment(data: bytes) -> tuple[int, int, bytes]:
+    seq, stamp, n = struct.unpack_from("<qqB", data)
+    return seq, stamp, bytes(data[17:17 + n])
