@@ -294,6 +294,7 @@ def tracks_fetch(database, source, dest):
 from racebench.dataset.cli import dataset  # noqa: E402  (a command group of its own module)
 
 main.add_command(dataset)
+[main.add_command(c) for c in __import__("racebench.plugins.commands.bridge", fromlist=["_"]).racebench_commands()]  # bench stream/drive until the racebench_commands hook is wired
 
 
 if __name__ == "__main__":
