@@ -1,0 +1,74 @@
+"""bench stream in one process, bench drive in another, as a user runs them; picking a run's line."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from racebench.bridge.cli import drive, line_from_run, pick_row, stream
+from racebench.harness.plugins import load_registry
+from racebench.harness.results import ResultStore
+from racebench.plugins.solvers.qss import solve_qss
+from racebench.plugins.tracks.builtin import BuiltinTracks
+from racebench.raceline import Raceline
+from tests.bridge.helpers import ROOT, env, free_port
+
+
+def test_plugin_module_offers_both_commands():
+    from racebench.plugins.commands.bridge import racebench_commands
+
+    assert {c.name for c in racebench_commands()} == {"stream", "drive"}
+
+
+def test_stream_then_drive(tmp_path):
+    port = free_port()
+    cmd = [sys.executable, "-m", "racebench.harness.cli", "stream", "--track", "builtin:roboracer-l", "--init", "cl",
+           "--solver", "qss", "--no-multicast", "--listen", f"tcp/127.0.0.1:{port}", "--duration", "40"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env(), cwd=ROOT)
+    try:
+        png = tmp_path / "drive.png"
+        res = CliRunner().invoke(drive, ["--no-multicast", "--connect", f"tcp/127.0.0.1:{port}", "--laps", "1",
+                                         "--speed-scale", "0.8", "--timeout", "30", "--png", str(png)],
+                                 catch_exceptions=False)
+        assert res.exit_code == 0, res.output
+        assert "cl → qss" in res.output and "1 laps:" in res.output and "0 gap(s)" in res.output, res.output
+        assert png.is_file()
+    finally:
+        proc.terminate()
+        try:
+            out, _ = proc.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate(timeout=5)
+    assert "publishing on racebench/roboracer/raceline" in out, out
+
+
+@pytest.fixture
+def run_folder(tmp_path, roboracer):
+    track = BuiltinTracks().load("roboracer-l", 2.0)
+    store = ResultStore(tmp_path / "run")
+    for key, init, scale in (("aaa", "cl", 1.0), ("bbb", "mc", 1.2)):
+        line = solve_qss(Raceline(track, np.zeros(track.n_points)), roboracer)
+        line = line.with_speed(line.v_mps * scale, line.ax_mps2 * scale**2)
+        store.write_run({"run_key": key, "track": track.name, "vehicle": "roboracer", "initializer": init,
+                         "solver": "qss", "status": "ok", "step_m": 2.0, "lap_time_s": line.lap_time_s}, line)
+    store.write_run({"run_key": "ccc", "track": track.name, "vehicle": "roboracer", "initializer": "x",
+                     "solver": "qss", "status": "failed", "step_m": 2.0, "lap_time_s": None})
+    return store.root
+
+
+def test_line_from_a_run_folder(run_folder):
+    reg = load_registry()
+    fastest = line_from_run(reg, run_folder, track="builtin:roboracer-l", vehicle="roboracer")
+    assert fastest.meta.run_key == "bbb" and fastest.meta.initializer == "mc"
+    chosen = line_from_run(reg, run_folder, run_key="aaa")
+    assert chosen.meta.run_key == "aaa" and chosen.meta.lap_time_s > fastest.meta.lap_time_s
+    with pytest.raises(Exception, match="no ok run"):
+        pick_row(ResultStore(run_folder).rows(), init="nope")
+
+
+def test_stream_errors_are_one_line():
+    res = CliRunner().invoke(stream, ["--run-key", "x"])
+    assert res.exit_code != 0 and "--run-key needs --from-run" in str(res.exception)

@@ -1,0 +1,96 @@
+"""Publisher and subscriber in two processes over real zenoh sessions on loopback (no multicast).
+
+Every wait is bounded (``wait_for`` / ``PublisherProcess.ask`` time out) and every child process
+is told to exit, or killed, when its ``with`` block ends.
+"""
+
+import hashlib
+import time
+
+import pytest
+
+from racebench.bridge import Attachment, LineSubscriber, open_session, rmw_zenoh_key, ros2dds_key
+from racebench.bridge.keys import parse_rmw_attachment
+from racebench.bridge.ros import WPNT_ARRAY, decode_wpnt_array
+from tests.bridge.helpers import PublisherProcess, circle_message, free_port, listen_config
+
+KEY = "racebench/test/raceline"
+
+
+def test_received_line_equals_sent_and_gap_is_detected():
+    port = free_port()
+    with open_session(listen_config(port)) as session, LineSubscriber(session, KEY) as sub, \
+            PublisherProcess(port, KEY) as pub:
+        sent = pub.ask("publish 2.0")
+        assert sub.wait_for(lambda s: s.latest is not None and s.latest.content_hash == sent, 10.0)
+        got = sub.latest
+        assert got.content_hash == sent == got.message.content_hash()
+        assert got.message.to_json() == circle_message(v_mps=2.0).to_json()  # same content, byte for byte
+        assert sub.planner_alive and sub.age_s() < 10.0
+        # sequence 0 was sent; 3 now: 1 and 2 are missing
+        pub.ask("publish 2.0 3")
+        assert sub.wait_for(lambda s: s.stats.gaps == 1, 10.0), sub.stats
+        assert sub.stats.lost == 2 and sub.stats.lines == 1  # same content: no new line
+        assert sub.stats.corrupt == 0 and sub.stats.restarts == 0
+
+
+def test_late_joiner_gets_the_current_line():
+    port = free_port()
+    with open_session(listen_config(port)) as session:
+        with PublisherProcess(port, KEY) as pub:
+            sent = pub.ask("publish 2.5")
+            time.sleep(0.3)  # published before anyone listens: only the queryable can deliver it now
+            with LineSubscriber(session, KEY) as sub:
+                update = sub.wait(10.0)
+                assert update.content_hash == sent and update.via == "query"
+                assert update.message.columns["vx_mps"][0] == pytest.approx(2.5)
+
+
+def test_publisher_restart_is_picked_up():
+    port = free_port()
+    with open_session(listen_config(port)) as session, LineSubscriber(session, KEY) as sub:
+        with PublisherProcess(port, KEY) as pub:
+            first = pub.ask("publish 2.0")
+            assert sub.wait_for(lambda s: s.latest is not None and s.latest.content_hash == first, 10.0)
+        assert sub.wait_for(lambda s: not s.planner_alive, 10.0)  # liveliness token gone
+        with PublisherProcess(port, KEY) as pub:
+            second = pub.ask("publish 3.0")
+            assert sub.wait_for(lambda s: s.latest.content_hash == second, 10.0)
+            assert sub.planner_alive
+        assert sub.stats.restarts == 1 and sub.stats.gaps == 0 and sub.stats.lines == 2
+
+
+def test_corrupt_payload_is_rejected():
+    port = free_port()
+    msg = circle_message()
+    payload = msg.to_json()
+    with open_session(listen_config(port)) as session, LineSubscriber(session, KEY) as sub:
+        bad = Attachment("forger", 0, time.time_ns(), hashlib.sha256(b"something else").hexdigest())
+        session.put(KEY, payload, attachment=bad.to_bytes())
+        assert sub.wait_for(lambda s: s.stats.corrupt == 1, 5.0)
+        assert sub.latest is None
+
+
+def test_ros_keys_carry_cdr_that_decodes_back():
+    port = free_port()
+    rmw_key, dds_key = rmw_zenoh_key("global_waypoints", WPNT_ARRAY), ros2dds_key("global_waypoints")
+    got = {}
+    with open_session(listen_config(port)) as session:
+        subs = [session.declare_subscriber(k, lambda s, k=k: got.setdefault(k, (
+            s.payload.to_bytes(), s.attachment.to_bytes() if s.attachment else b""))) for k in (rmw_key, dds_key)]
+        with PublisherProcess(port, KEY, "--ros") as pub:
+            deadline = time.monotonic() + 10.0
+            while len(got) < 2 and time.monotonic() < deadline:
+                pub.ask("publish 2.0")
+                time.sleep(0.2)
+        for s in subs:
+            s.undeclare()
+    assert set(got) == {rmw_key, dds_key}
+    sent = circle_message(v_mps=2.0)
+    for key, (data, att) in got.items():
+        line, stamp_ns = decode_wpnt_array(data)
+        assert line.n_points == sent.n_points and stamp_ns > 0
+        for col in ("x_m", "y_m", "vx_mps", "d_left_m", "psi_rad"):
+            assert line.columns[col] == pytest.approx(sent.columns[col]), (key, col)
+    seq, stamp, gid = parse_rmw_attachment(got[rmw_key][1])
+    assert seq >= 0 and stamp > 0 and len(gid) == 16
