@@ -61,6 +61,34 @@ def ros2dds_key(topic: str, *, namespace: str = "") -> str:
     return check_key(_topic(topic, namespace), "ros2dds key")
 
 
+RMW_NODE_NAME = "racebench_bridge"
+RMW_QOS_TRANSIENT_LOCAL_DEPTH1 = ":1:,1:,:,:,,"
+"""rmw_zenoh's compact QoS: reliable (default), TRANSIENT_LOCAL, keep-last (default) depth 1."""
+
+
+def _mangle(name: str) -> str:
+    return "%" + name.strip("/").replace("/", "%") if name.strip("/") else "%"
+
+
+def rmw_liveliness_keys(zid: str, topics: list[tuple[str, str]], *, domain_id: int = 0, namespace: str = "",
+                        node_name: str = RMW_NODE_NAME) -> list[str]:
+    """The graph tokens rmw_zenoh declares for a node and its publishers, so that the line's topics
+    show up in ``ros2 node list`` / ``ros2 topic list``: one ``NN`` token, one ``MP`` per (topic,
+    ROS type)::
+
+        @ros2_lv/<domain>/<zid>/<node id>/<entity id>/MP/<enclave>/<namespace>/<node>/<topic>/<type>/<hash>/<qos>
+    """
+    from racebench.bridge.ros import dds_type_name, type_hash
+
+    ns = _mangle(namespace)
+    node = f"@ros2_lv/{domain_id}/{zid}/0/0/NN/%/{ns}/{node_name}"
+    out = [node]
+    for eid, (topic, ros_type) in enumerate(topics, start=1):
+        out.append(f"@ros2_lv/{domain_id}/{zid}/0/{eid}/MP/%/{ns}/{node_name}/{_mangle(_topic(topic, namespace))}/"
+                   f"{dds_type_name(ros_type)}/{type_hash(ros_type)}/{RMW_QOS_TRANSIENT_LOCAL_DEPTH1}")
+    return out
+
+
 # ---------------------------------------------------------------------------- attachments
 @dataclass(frozen=True)
 class Attachment:

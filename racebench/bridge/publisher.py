@@ -6,7 +6,8 @@ rmw_zenoh keys get rmw_zenoh's own attachment layout instead). Late joiners get 
 line: the racebench key answers queries with it, and the rmw_zenoh key keeps it in an
 advanced-publisher cache (what a TRANSIENT_LOCAL subscription asks). A liveliness token says
 the planner is up. Congestion control is BLOCK everywhere: a large line is delayed, never
-dropped. With ``republish_period_s`` the latest line is sent again periodically (a heartbeat
+dropped. On rmw_zenoh keys the publisher also declares rmw_zenoh's graph tokens (a node
+``racebench_bridge`` and its publishers, TRANSIENT_LOCAL, depth 1). With ``republish_period_s`` the latest line is sent again periodically (a heartbeat
 that also reaches VOLATILE subscribers that joined late).
 """
 
@@ -19,8 +20,8 @@ import time
 import uuid
 from dataclasses import dataclass
 
-from racebench.bridge.keys import (Attachment, check_key, liveliness_key, rmw_attachment, rmw_zenoh_key,
-                                   ros2dds_key)
+from racebench.bridge.keys import (Attachment, check_key, liveliness_key, rmw_attachment, rmw_liveliness_keys,
+                                   rmw_zenoh_key, ros2dds_key)
 from racebench.bridge.message import LineMessage
 from racebench.errors import InputError
 
@@ -42,6 +43,14 @@ class RosTargets:
     def __post_init__(self):
         if self.flavor not in ROS_FLAVORS:
             raise InputError(f"ros flavor must be one of {', '.join(ROS_FLAVORS)} (got {self.flavor!r})")
+
+    def rmw_topics(self) -> list[tuple[str, str]]:
+        """(topic, ROS type) published on rmw_zenoh keys."""
+        from racebench.bridge.ros import PATH, WPNT_ARRAY
+
+        if self.flavor not in ("rmw_zenoh", "both"):
+            return []
+        return [(self.waypoints_topic, WPNT_ARRAY)] + ([(self.path_topic, PATH)] if self.path_topic else [])
 
     def keys(self) -> list[tuple[str, str, str]]:
         """(flavor, ROS type, key) for every key to publish on."""
@@ -105,8 +114,12 @@ class LinePublisher:
                                                 encoding=zenoh.Encoding.APPLICATION_CDR)
             self._ros_pubs.append((flavor, ros_type, ros_key, pub))
             self._declared.append(pub)
-        self._token = session.liveliness().declare_token(liveliness_key(self.key))
-        self._declared.append(self._token)
+        self._declared.append(session.liveliness().declare_token(liveliness_key(self.key)))
+        rmw_topics = self.ros.rmw_topics()
+        if rmw_topics:  # rmw_zenoh's graph: the node and its publishers appear in ros2 node/topic list
+            for token_key in rmw_liveliness_keys(str(session.zid()), rmw_topics, domain_id=self.ros.domain_id,
+                                                 namespace=self.ros.namespace):
+                self._declared.append(session.liveliness().declare_token(token_key))
         self._stop = threading.Event()
         self._thread = None
         if republish_period_s:

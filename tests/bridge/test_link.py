@@ -74,9 +74,11 @@ def test_corrupt_payload_is_rejected():
 def test_ros_keys_carry_cdr_that_decodes_back():
     port = free_port()
     rmw_key, dds_key = rmw_zenoh_key("global_waypoints", WPNT_ARRAY), ros2dds_key("global_waypoints")
-    got = {}
+    got, graph = {}, []
     with open_session(listen_config(port)) as session:
-        subs = [session.declare_subscriber(k, lambda s, k=k: got.setdefault(k, (
+        subs = [session.liveliness().declare_subscriber("@ros2_lv/0/**", lambda s: graph.append(str(s.key_expr)),
+                                                        history=True)]
+        subs += [session.declare_subscriber(k, lambda s, k=k: got.setdefault(k, (
             s.payload.to_bytes(), s.attachment.to_bytes() if s.attachment else b""))) for k in (rmw_key, dds_key)]
         with PublisherProcess(port, KEY, "--ros") as pub:
             deadline = time.monotonic() + 10.0
@@ -92,5 +94,8 @@ def test_ros_keys_carry_cdr_that_decodes_back():
         assert line.n_points == sent.n_points and stamp_ns > 0
         for col in ("x_m", "y_m", "vx_mps", "d_left_m", "psi_rad"):
             assert line.columns[col] == pytest.approx(sent.columns[col]), (key, col)
+    assert any("/NN/%/%/racebench_bridge" in k for k in graph), graph
+    assert any(k.endswith("/%global_waypoints/f110_msgs::msg::dds_::WpntArray_/" + rmw_key.split("/")[-1]
+                          + "/:1:,1:,:,:,,") for k in graph), graph
     seq, stamp, gid = parse_rmw_attachment(got[rmw_key][1])
     assert seq >= 0 and stamp > 0 and len(gid) == 16
