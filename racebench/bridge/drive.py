@@ -122,13 +122,15 @@ def drive(line: LineMessage, vehicle: Vehicle, laps: int = 10, *,
             rec[k].append(v)
         if s < s_prev - 0.5 * geo.length_m and dist > 0.5 * geo.length_m:  # crossed the start line
             err = np.abs(np.asarray(rec["lat_err_m"])[np.asarray(rec["lap"]) == lap])
-            lap_time = t - lap_start_t
+            frac = (geo.length_m - s_prev) / max(s + geo.length_m - s_prev, 1e-9)  # crossing within the period
+            t_cross = t - period + period * min(max(frac, 0.0), 1.0)
+            lap_time = t_cross - lap_start_t
             result = LapResult(lap, lap_time, dist / lap_time, float(err.mean()), float(err.std()),
                                float(err.max()), off_track, off_max, current_hash)
             results.append(result)
             if on_lap is not None:
                 on_lap(result)
-            lap, lap_start_t, off_track, off_max, dist = lap + 1, t, False, 0.0, 0.0
+            lap, lap_start_t, off_track, off_max, dist = lap + 1, t_cross, False, 0.0, 0.0
             newer = line_source() if line_source is not None else None
             if newer is not None and _line_hash(newer) != current_hash:
                 geo = LineGeometry(newer)
