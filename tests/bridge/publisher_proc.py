@@ -1,8 +1,8 @@
 """A planner process for the link tests: connects to 127.0.0.1:<port> and publishes on <key>.
 
 Commands on stdin, one answer line each on stdout:
-  publish [v_mps] [seq]   publish the circle line (speed v), optionally with sequence number seq;
-                          answers the payload's sha256
+  publish [v_mps] [seq] [n]   publish the circle line (speed v, n points), optionally with
+                              sequence number seq ('-': the next); answers the payload's sha256
   exit                    close publisher and session, answer "bye", exit 0
 Extra argv: "--ros" also publishes the CDR keys (rmw_zenoh and ros2dds).
 """
@@ -24,8 +24,9 @@ def main() -> None:
                 continue
             if cmd[0] == "publish":
                 v = float(cmd[1]) if len(cmd) > 1 else 2.0
-                seq = int(cmd[2]) if len(cmd) > 2 else None
-                att = pub.publish(circle_message(v_mps=v), sequence=seq)
+                seq = int(cmd[2]) if len(cmd) > 2 and cmd[2] != "-" else None
+                n = int(cmd[3]) if len(cmd) > 3 else 200
+                att = pub.publish(circle_message(v_mps=v, n=n), sequence=seq)
                 print(att.sha256, flush=True)
             elif cmd[0] == "exit":
                 break

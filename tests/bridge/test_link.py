@@ -34,6 +34,15 @@ def test_received_line_equals_sent_and_gap_is_detected():
         assert sub.stats.corrupt == 0 and sub.stats.restarts == 0
 
 
+def test_a_large_line_arrives_whole():
+    port = free_port()
+    with open_session(listen_config(port)) as session, LineSubscriber(session, KEY) as sub, \
+            PublisherProcess(port, KEY) as pub:
+        sent = pub.ask("publish 2.0 - 50000")  # ~5 MB of JSON: far above one zenoh batch
+        assert sub.wait_for(lambda s: s.latest is not None and s.latest.content_hash == sent, 20.0)
+        assert sub.latest.message.n_points == 50000 and sub.stats.corrupt == 0
+
+
 def test_late_joiner_gets_the_current_line():
     port = free_port()
     with open_session(listen_config(port)) as session:
