@@ -217,6 +217,7 @@ def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path,
     A new line published during the run is taken over at the next start-line crossing.
     """
     from racebench.bridge.controller import ControllerConfig
+    from racebench.bridge.model import ModelConfig
     from racebench.bridge.plot import plot_drive
     from racebench.bridge.subscriber import LineSubscriber
     from racebench.harness.plugins import load_registry
@@ -236,7 +237,12 @@ def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path,
             console.print(f"lap {lap.lap + 1}: {lap.lap_time_s:.3f} s, |e| {lap.lat_err_mean_m:.3f} m"
                           + (", off track" if lap.off_track else ""), highlight=False)
 
-        result = drive_laps(update.message, veh, laps, controller=ControllerConfig(speed_scale=speed_scale),
+        ctrl, model = ControllerConfig(speed_scale=speed_scale), ModelConfig()
+        console.print(f"car: {veh.name}, dynamic single-track model, RK4 at {model.dt_s * 1000:g} ms, control at "
+                      f"{1 / ctrl.period_s:g} Hz; steering ±{veh.steer_max_rad:.3f} rad, ≤ {model.steer_rate_max_radps:g} "
+                      f"rad/s, lag {veh.t_steer_s:g} s; force {-veh.brake_force_max_n:g}…{veh.drive_force_max_n:g} N, "
+                      f"≤ {veh.power_max_w:g} W; speed scale {speed_scale:g}", highlight=False)
+        result = drive_laps(update.message, veh, laps, controller=ctrl, model=model,
                             line_source=lambda: sub.latest.message if sub.latest else None,
                             on_lap=on_lap, realtime_factor=realtime_factor)
         stats = sub.stats
