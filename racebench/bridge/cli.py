@@ -45,8 +45,23 @@ def _session_config(mode, listen, connect, multicast) -> SessionConfig:
 
 
 # ---------------------------------------------------------------------------- finding a line
+def plugin_options(plugins: dict, pairs: dict[str, str] | None = None) -> dict[str, dict]:
+    """Typed options per plugin (defaults filled in) from ``-o`` pairs (``key`` or ``plugin.key``)."""
+    from racebench.options import defaults, parse_plugin_options, split_options
+
+    schemas = {name: tuple(getattr(p, "options", ()) or ()) for name, p in plugins.items()}
+    routed = split_options(pairs, schemas) if pairs else {}
+    out = {}
+    for name, schema in schemas.items():
+        if not hasattr(plugins[name], "options"):  # a plugin without declared options takes the texts
+            out[name] = dict(routed.get(name, {}))
+        else:
+            out[name] = {**defaults(schema), **parse_plugin_options(name, schema, routed.get(name, {}))}
+    return out
+
+
 def call_plugin(method, *args, options: dict | None = None):
-    """Call an initializer's ``generate`` or a solver's ``solve`` with a dict of options.
+    """Call an initializer's ``generate`` or a solver's ``solve`` with its dict of typed options.
 
     The one place that knows the plugin signatures: ``generate(track, vehicle, options)`` /
     ``solve(seed, vehicle, options)``, and the older ``generate(track, vehicle)``.
@@ -69,16 +84,18 @@ def _load_track(registry, spec: str, step_m: float):
     return registry.track_providers[ns].load(name, step_m)
 
 
-def compute_line(registry, track_spec: str, vehicle_spec: str, init: str, solver: str, step_m: float) -> LineMessage:
-    """Compute a line on the spot: initializer, then solver, with default options."""
+def compute_line(registry, track_spec: str, vehicle_spec: str, init: str, solver: str, step_m: float,
+                 option_pairs: dict[str, str] | None = None) -> LineMessage:
+    """Compute a line on the spot: initializer, then solver (options: ``-o`` pairs, else defaults)."""
     track = _load_track(registry, track_spec, step_m)
     vehicle = registry.vehicle(track.vehicle if vehicle_spec == "auto" else vehicle_spec)
     initializer, solv = registry.get("initializers", init), registry.get("solvers", solver)
     reason = initializer.skip_reason(track, vehicle) or solv.skip_reason(track, vehicle, init)
     if reason:
         raise InputError(f"{init} → {solver} on {track.name}: {reason}")
-    seed = call_plugin(initializer.generate, track, vehicle)
-    result = call_plugin(solv.solve, seed, vehicle)
+    opts = plugin_options({init: initializer, solver: solv}, option_pairs)
+    seed = call_plugin(initializer.generate, track, vehicle, options=opts[init])
+    result = call_plugin(solv.solve, seed, vehicle, options=opts[solver])
     if result.status != "ok" or result.raceline is None:
         raise InputError(f"{init} → {solver} on {track.name} failed: {result.message or result.solver_status}")
     line = result.raceline
@@ -117,6 +134,16 @@ def line_from_run(registry, run_dir: Path, **filters) -> LineMessage:
                                                 lap_time_s=row.get("lap_time_s"), run_key=row["run_key"]))
 
 
+def _pairs(pairs: tuple[str, ...]) -> dict[str, str]:
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise InputError(f"--option: expected key=value (got {pair!r})")
+        out[key.strip()] = value.strip()
+    return out
+
+
 # ---------------------------------------------------------------------------- stream
 @click.command("stream")
 @click.option("--from-run", "run_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
@@ -127,6 +154,8 @@ def line_from_run(registry, run_dir: Path, **filters) -> LineMessage:
 @click.option("--init", default=None, help="Initializer (computing: default cl; from a run: a filter).")
 @click.option("--solver", default=None, help="Solver (computing: default qss; from a run: a filter).")
 @click.option("--step", "step_m", type=float, default=2.0, show_default=True, help="Grid step [m] when computing.")
+@click.option("--option", "-o", "option_pairs", multiple=True, metavar="KEY=VALUE",
+              help="Initializer/solver option when computing, repeatable (e.g. -o mincurv.margin_m=0.2).")
 @click.option("--key", default=None, help="Key expression (default: racebench/<vehicle>/raceline).")
 @click.option("--ros", type=click.Choice(ROS_FLAVORS), default="none", show_default=True,
               help="Also publish CDR for ROS 2: rmw_zenoh keys, zenoh-bridge-ros2dds topics, or both.")
@@ -139,7 +168,7 @@ def line_from_run(registry, run_dir: Path, **filters) -> LineMessage:
               help="Republish the line every PERIOD seconds (0: only once; late joiners still get it).")
 @click.option("--duration", "duration_s", type=float, default=None, help="Stop after this many seconds (default: Ctrl-C).")
 @session_options
-def stream(run_dir, run_key, track, vehicle, init, solver, step_m, key, ros, domain_id, namespace, waypoints_topic,
+def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs, key, ros, domain_id, namespace, waypoints_topic,
            path_topic, period_s, duration_s, mode, listen, connect, multicast):
     """Publish a line on zenoh: from a results run, or computed on the spot.
 
@@ -152,6 +181,8 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, key, ros, dom
 
     if period_s < 0:
         raise InputError(f"--period must be ≥ 0 (got {period_s})")
+    if option_pairs and run_dir is not None:
+        raise InputError("--option: only when computing a line (without --from-run)")
     registry = load_registry()
     if run_dir is not None:
         msg = line_from_run(registry, run_dir, run_key=run_key, track=track, vehicle=vehicle, init=init,
@@ -162,7 +193,8 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, key, ros, dom
         if not track:
             raise InputError("--track: required unless --from-run is given")
         with console.status(f"computing {init or 'cl'} → {solver or 'qss'} on {track}"):
-            msg = compute_line(registry, track, vehicle, init or "cl", solver or "qss", step_m)
+            msg = compute_line(registry, track, vehicle, init or "cl", solver or "qss", step_m,
+                               _pairs(option_pairs))
     key = key or default_key(msg.meta.vehicle)
     targets = RosTargets(flavor=ros, waypoints_topic=waypoints_topic, path_topic=path_topic,
                          domain_id=domain_id, namespace=namespace)

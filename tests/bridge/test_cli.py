@@ -69,6 +69,16 @@ def test_line_from_a_run_folder(run_folder):
         pick_row(ResultStore(run_folder).rows(), init="nope")
 
 
+def test_compute_line_passes_typed_options():
+    from racebench.bridge.cli import compute_line
+
+    reg = load_registry()
+    msg = compute_line(reg, "builtin:roboracer-l", "auto", "cl", "mincurv", 2.0, {"mincurv.margin_m": "0.1"})
+    assert msg.meta.vehicle == "roboracer" and msg.meta.solver == "mincurv" and msg.meta.lap_time_s > 0
+    with pytest.raises(Exception, match="nope"):
+        compute_line(reg, "builtin:roboracer-l", "auto", "cl", "qss", 2.0, {"nope": "1"})
+
+
 def test_stream_errors_are_one_line():
     res = CliRunner().invoke(stream, ["--run-key", "x"])
     assert res.exit_code != 0 and "--run-key needs --from-run" in str(res.exception)
