@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.table import Table
 
 from racebench.bridge.drive import LapResult, drive as drive_laps
-from racebench.bridge.keys import default_key
+from racebench.bridge.keys import check_key, default_key
 from racebench.bridge.lines import raceline_from_columns
 from racebench.bridge.message import LineMessage, LineMeta, message_from_raceline
 from racebench.bridge.publisher import ROS_FLAVORS, LinePublisher, RosTargets
@@ -183,6 +183,12 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
         raise InputError(f"--period must be ≥ 0 (got {period_s})")
     if option_pairs and run_dir is not None:
         raise InputError("--option: only when computing a line (without --from-run)")
+    cfg = _session_config(mode, listen, connect, multicast)  # bad endpoints fail before any work
+    targets = RosTargets(flavor=ros, waypoints_topic=waypoints_topic, path_topic=path_topic,
+                         domain_id=domain_id, namespace=namespace)
+    targets.keys()
+    if key:
+        check_key(key, "--key")
     registry = load_registry()
     if run_dir is not None:
         msg = line_from_run(registry, run_dir, run_key=run_key, track=track, vehicle=vehicle, init=init,
@@ -196,13 +202,10 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
             msg = compute_line(registry, track, vehicle, init or "cl", solver or "qss", step_m,
                                _pairs(option_pairs))
     key = key or default_key(msg.meta.vehicle)
-    targets = RosTargets(flavor=ros, waypoints_topic=waypoints_topic, path_topic=path_topic,
-                         domain_id=domain_id, namespace=namespace)
     m = msg.meta
     console.print(f"line: {m.track} · {m.vehicle} · {m.initializer} → {m.solver}, lap {m.lap_time_s:.3f} s, "
                   f"{msg.n_points} points, {msg.length_m:.2f} m" + (f", run {m.run_key}" if m.run_key else ""),
                   highlight=False)
-    cfg = _session_config(mode, listen, connect, multicast)
     with open_session(cfg) as session, \
             LinePublisher(session, key, ros=targets, republish_period_s=period_s or None) as pub:
         att = pub.publish(msg)
