@@ -8,8 +8,9 @@ Each control period it
 3. takes the look-ahead point at s + L_d along the line, L_d = clip(ld_min_m + ld_gain_s·v,
    ld_min_m, ld_max_m) (look-ahead grows with speed), and steers with the pure-pursuit law
    δ = atan(2·L·sin α / ℓ) (α: bearing of the point from the heading, ℓ: its distance),
-4. commands the force for the line's speed at the predicted point: Fx = m·(a_line + k_v·(v_line·
-   speed_scale − v)) plus drag and rolling resistance.
+4. commands the force for the line's speed at the predicted point: Fx = m·(a_line + k_v·e_v +
+   k_i·∫e_v dt) plus drag and rolling resistance, e_v = v_line·speed_scale − v, the integral term
+   clamped (anti-windup).
 """
 
 from __future__ import annotations
@@ -31,6 +32,10 @@ class ControllerConfig:
     ld_max_m: float = 2.0
     predict_s: float = 0.1
     speed_gain_1ps: float = 4.0
+    speed_integral_gain_1ps2: float = 4.0
+    """Integral action on the speed error (makes up for cornering drag the feed-forward misses)."""
+    speed_integral_max_mps2: float = 1.0
+    """Anti-windup: the integral term's share of the acceleration command is clamped to this."""
     speed_scale: float = 1.0
     """Multiplies the line's speed profile (1.0: drive the planned speeds)."""
     period_s: float = 0.02
@@ -40,7 +45,7 @@ class ControllerConfig:
         for name in ("ld_min_m", "ld_max_m", "speed_scale", "period_s"):
             if not getattr(self, name) > 0:
                 raise InputError(f"{name} must be > 0 (got {getattr(self, name)})")
-        for name in ("ld_gain_s", "predict_s", "speed_gain_1ps"):
+        for name in ("ld_gain_s", "predict_s", "speed_gain_1ps", "speed_integral_gain_1ps2", "speed_integral_max_mps2"):
             if getattr(self, name) < 0:
                 raise InputError(f"{name} must be ≥ 0 (got {getattr(self, name)})")
         if self.ld_max_m < self.ld_min_m:
@@ -99,6 +104,7 @@ class PurePursuit:
         self.vehicle = vehicle
         self.config = config or ControllerConfig()
         self._i: int | None = None
+        self._a_int = 0.0
 
     def lookahead_m(self, v_mps: float) -> float:
         c = self.config
@@ -123,5 +129,9 @@ class PurePursuit:
         v_ref = float(line.interp(line.v, s)) * c.speed_scale
         a_ref = float(line.interp(line.a, s)) * c.speed_scale ** 2
         resist = veh.drag_coeff_kgpm * vx * vx + veh.rolling_resistance * veh.mass_kg * G_MPS2
-        fx = veh.mass_kg * (a_ref + c.speed_gain_1ps * (v_ref - vx)) + resist
+        err = v_ref - vx
+        if c.speed_integral_gain_1ps2 > 0:
+            lim = c.speed_integral_max_mps2
+            self._a_int = min(max(self._a_int + c.speed_integral_gain_1ps2 * err * c.period_s, -lim), lim)
+        fx = veh.mass_kg * (a_ref + c.speed_gain_1ps * err + self._a_int) + resist
         return delta, fx

@@ -40,6 +40,18 @@ def test_projection_on_a_circle():
     assert s == pytest.approx(np.pi / 2 * 3.0, abs=0.01) and e == pytest.approx(-0.2, abs=1e-3)
 
 
+@pytest.mark.parametrize("share", [0.5, 0.8])
+def test_steady_cornering_below_the_friction_limit(roboracer, share):
+    """On a circle at a share of the friction-limited speed √(μ·g·R), the car holds the circle."""
+    radius = 3.0
+    v = share * np.sqrt(roboracer.mu * 9.81 * radius)
+    result = drive(circle_message(radius_m=radius, v_mps=v), roboracer, laps=2)
+    assert result.aborted == "" and len(result.laps) == 2
+    lap = result.laps[1]
+    assert lap.lap_time_s == pytest.approx(2 * np.pi * radius / v, rel=0.02)
+    assert lap.lat_err_max_m < 0.05 * share / 0.5 and not lap.off_track
+
+
 def test_closed_loop_laps_on_roboracer_track(cl_line, roboracer, tmp_path):
     scale = 0.8
     result = drive(cl_line, roboracer, laps=2, controller=ControllerConfig(speed_scale=scale))
