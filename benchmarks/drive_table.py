@@ -80,12 +80,14 @@ def main() -> None:
                 label = f"{r['initializer']} → {r['solver']}"
                 progress.update(task, description=f"{label} at {scale:g}×")
                 veh = registry.vehicle(r["vehicle"])
+                track = registry.track_providers[r["track"].split(":")[0]].load(r["track"].split(":", 1)[1], 2.0)
                 t0 = time.perf_counter()
-                result = drive(msg, veh, args.laps, controller=ControllerConfig(speed_scale=scale))
+                result = drive(msg, veh, args.laps, track=track, controller=ControllerConfig(speed_scale=scale))
                 wall = time.perf_counter() - t0
                 if args.plots and scale == scales[0]:
                     stem = f"drive-{r['initializer']}-{r['solver']}".replace("/", "_")
-                    plot_drive(result, args.plots / f"{stem}.png", title=f"{r['track']} · {label} · {scale:g}×")
+                    plot_drive(result, args.plots / f"{stem}.png", title=f"{r['track']} · {label} · {scale:g}×",
+                               track=track)
                 table.append((label, scale, r["lap_time_s"], result, wall, same_as[label]))
                 progress.advance(task)
     text = render(table, args.laps, rows[0]["track"] if rows else "", rows[0]["vehicle"] if rows else "")

@@ -84,6 +84,16 @@ def _load_track(registry, spec: str, step_m: float):
     return registry.track_providers[ns].load(name, step_m)
 
 
+def _track_or_none(registry, spec: str):
+    """The track a line names, for exact borders; None when this installation does not have it."""
+    if not spec:
+        return None
+    try:
+        return _load_track(registry, spec, 2.0)
+    except Exception:  # an unknown namespace, a file elsewhere, missing data: approximate borders
+        return None
+
+
 def compute_line(registry, track_spec: str, vehicle_spec: str, init: str, solver: str, step_m: float,
                  option_pairs: dict[str, str] | None = None) -> LineMessage:
     """Compute a line on the spot: initializer, then solver (options: ``-o`` pairs, else defaults)."""
@@ -257,7 +267,8 @@ def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path,
     from racebench.bridge.subscriber import LineSubscriber
     from racebench.harness.plugins import load_registry
 
-    veh = load_registry().vehicle(vehicle)
+    registry = load_registry()
+    veh = registry.vehicle(vehicle)
     key = key or default_key(veh.name)
     cfg = _session_config(mode, listen, connect, multicast)
     with open_session(cfg) as session, LineSubscriber(session, key) as sub:
@@ -277,7 +288,11 @@ def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path,
                       f"{1 / ctrl.period_s:g} Hz; steering ±{veh.steer_max_rad:.3f} rad, ≤ {model.steer_rate_max_radps:g} "
                       f"rad/s, lag {veh.t_steer_s:g} s; force {-veh.brake_force_max_n:g}…{veh.drive_force_max_n:g} N, "
                       f"≤ {veh.power_max_w:g} W; speed scale {speed_scale:g}", highlight=False)
-        result = drive_laps(update.message, veh, laps, controller=ctrl, model=model,
+        track = _track_or_none(registry, m.track)
+        if track is None:
+            console.print(f"track '{m.track}' not known here: off-track from the line's border room (approximate)",
+                          highlight=False)
+        result = drive_laps(update.message, veh, laps, track=track, controller=ctrl, model=model,
                             line_source=lambda: sub.latest.message if sub.latest else None,
                             on_lap=on_lap, realtime_factor=realtime_factor)
         stats = sub.stats
@@ -293,5 +308,5 @@ def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path,
     console.print(f"link: {stats.received} samples, {stats.gaps} gap(s), {stats.restarts} restart(s), "
                   f"{stats.corrupt} corrupt", highlight=False)
     png_path = png_path or Path("results") / f"drive-{veh.name}.png"
-    plot_drive(result, png_path, title=f"{m.track} · {m.initializer} → {m.solver} · {veh.name}")
+    plot_drive(result, png_path, title=f"{m.track} · {m.initializer} → {m.solver} · {veh.name}", track=track)
     console.print(f"plot → {png_path}", highlight=False)

@@ -5,8 +5,10 @@ and steering set to match: a flying lap), and
 a lap ends each time it crosses the line's start again. Per lap: lap time, mean speed (distance
 driven / lap time), lateral tracking error |e| (distance from the centre of gravity to the
 planned line: mean ± std and max over the control samples of the lap), and whether the car's
-body (``width_m`` wide) left the track (lateral error beyond the line's ``d_left_m`` /
-``d_right_m`` room; measured along the line's normal, an approximation in tight corners).
+body (``width_m`` wide) left the track: with the ``track`` given, from the car's Frenet offset on
+the track's reference line against the border widths (exact); without it, from the lateral error
+against the line's ``d_left_m`` / ``d_right_m`` room (an approximation where the line's normal and
+the reference line's differ much).
 
 A new line (``line_source`` returns a message with another content) is taken over at the next
 start-line crossing: a safe point, where the lap's numbers stay those of one line.
@@ -25,6 +27,7 @@ from racebench.bridge.controller import ControllerConfig, LineGeometry, PurePurs
 from racebench.bridge.message import LineMessage
 from racebench.bridge.model import ModelConfig, SingleTrackModel, initial_state
 from racebench.errors import InputError
+from racebench.track import Track
 from racebench.vehicle import Vehicle
 
 
@@ -72,14 +75,22 @@ def _line_hash(msg: LineMessage) -> str:
     return msg.content_hash()[:12]
 
 
-def drive(line: LineMessage, vehicle: Vehicle, laps: int = 10, *,
+def off_track_excursion_m(track: Track, x_m: np.ndarray, y_m: np.ndarray, width_m: float) -> np.ndarray:
+    """How far a car ``width_m`` wide at (x, y) reaches beyond the nearer border (≤ 0: on track)."""
+    s, d = track.to_frenet(x_m, y_m)
+    half = 0.5 * width_m
+    return np.maximum(d + half - track.interp(track.w_left_m, s), -d + half - track.interp(track.w_right_m, s))
+
+
+def drive(line: LineMessage, vehicle: Vehicle, laps: int = 10, *, track: Track | None = None,
           controller: ControllerConfig | None = None, model: ModelConfig | None = None,
           line_source: Callable[[], LineMessage | None] | None = None,
           on_lap: Callable[[LapResult], None] | None = None, realtime_factor: float | None = None,
           max_lateral_error_m: float = 3.0) -> DriveResult:
     """Drive ``laps`` laps; returns per-lap results and the trace.
 
-    ``line_source()`` is polled at every start-line crossing for a newer line. With
+    ``track`` (optional) makes the off-track check exact. ``line_source()`` is polled at every
+    start-line crossing for a newer line. With
     ``realtime_factor`` (e.g. 1.0) the simulation is paced against the wall clock. The run stops
     early if the car is more than ``max_lateral_error_m`` off the line or stops.
     """
@@ -114,14 +125,20 @@ def drive(line: LineMessage, vehicle: Vehicle, laps: int = 10, *,
         t += period
         dist += math.hypot(state[0] - x0, state[1] - y0)
         i_near, s, e = geo.project(state[0], state[1], i_near)
-        beyond = max(e + half_width - geo.interp(geo.d_left, s), -e + half_width - geo.interp(geo.d_right, s))
-        if beyond > 0:
-            off_track = True
-            off_max = max(off_max, beyond)
+        if track is None:
+            beyond = max(e + half_width - geo.interp(geo.d_left, s), -e + half_width - geo.interp(geo.d_right, s))
+            if beyond > 0:
+                off_track = True
+                off_max = max(off_max, beyond)
         for k, v in zip(rec, (t, state[0], state[1], math.hypot(state[3], state[4]), e, lap)):
             rec[k].append(v)
         if s < s_prev - 0.5 * geo.length_m and dist > 0.5 * geo.length_m:  # crossed the start line
-            err = np.abs(np.asarray(rec["lat_err_m"])[np.asarray(rec["lap"]) == lap])
+            in_lap = np.asarray(rec["lap"]) == lap
+            err = np.abs(np.asarray(rec["lat_err_m"])[in_lap])
+            if track is not None:
+                reach = off_track_excursion_m(track, np.asarray(rec["x_m"])[in_lap], np.asarray(rec["y_m"])[in_lap],
+                                              vehicle.width_m)
+                off_track, off_max = bool(reach.max() > 0), float(max(reach.max(), 0.0))
             frac = (geo.length_m - s_prev) / max(s + geo.length_m - s_prev, 1e-9)  # crossing within the period
             t_cross = t - period + period * min(max(frac, 0.0), 1.0)
             lap_time = t_cross - lap_start_t

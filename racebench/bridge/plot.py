@@ -7,11 +7,13 @@ from pathlib import Path
 import numpy as np
 
 from racebench.bridge.drive import DriveResult
+from racebench.track import Track
 
 
-def plot_drive(result: DriveResult, path: Path | str, title: str = "") -> Path:
-    """Left: the planned line(s), borders (from the line's d_left/d_right room) and every driven
-    lap; right: lateral error over time."""
+def plot_drive(result: DriveResult, path: Path | str, title: str = "", track: Track | None = None) -> Path:
+    """Left: the planned line(s), the borders (the track's if given, else drawn from the line's
+    d_left/d_right room along its own normal: approximate) and every driven lap; right: lateral
+    error over time."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -23,11 +25,14 @@ def plot_drive(result: DriveResult, path: Path | str, title: str = "") -> Path:
         c = msg.columns
         x, y, psi = c["x_m"], c["y_m"], c["psi_rad"]
         nx, ny = -np.sin(psi), np.cos(psi)
-        if k == 0:
+        if k == 0 and track is not None:
+            for b, lab in zip(track.borders(), ("borders", None)):
+                ax.plot(np.r_[b[:, 0], b[0, 0]], np.r_[b[:, 1], b[0, 1]], color="0.3", lw=0.8, label=lab)
+        elif k == 0:
             for room, sign in ((c["d_left_m"], 1.0), (c["d_right_m"], -1.0)):
                 bx, by = x + sign * room * nx, y + sign * room * ny
                 ax.plot(np.r_[bx, bx[0]], np.r_[by, by[0]], color="0.3", lw=0.8,
-                        label="borders" if sign > 0 else None)
+                        label="borders (approx.)" if sign > 0 else None)
         ax.plot(np.r_[x, x[0]], np.r_[y, y[0]], "k--", lw=1.0, label=f"planned line {k + 1}" if len(result.lines) > 1
                 else "planned line")
     tr = result.trace

@@ -34,6 +34,16 @@ def test_model_respects_drive_limits(roboracer):
         ModelConfig(dt_s=0)
 
 
+def test_off_track_excursion_on_the_track(roboracer):
+    from racebench.bridge.drive import off_track_excursion_m
+
+    track = BuiltinTracks().load("roboracer-l", 0.1)
+    x, y = track.to_cartesian(np.array([1.0, 1.0, 1.0]), np.array([0.0, 0.9, -0.9]))  # centre, on each border
+    reach = off_track_excursion_m(track, x, y, roboracer.width_m)
+    assert reach[0] == pytest.approx(0.155 - 0.9, abs=1e-6)  # half the car's width inside the 0.9 m
+    assert reach[1:] == pytest.approx([0.155, 0.155], abs=1e-6)
+
+
 def test_projection_on_a_circle():
     geo = LineGeometry(circle_message(radius_m=3.0))
     i, s, e = geo.project(0.0, 3.2)  # a quarter round, 0.2 m outside (to the right of a CCW line)
@@ -54,7 +64,8 @@ def test_steady_cornering_below_the_friction_limit(roboracer, share):
 
 def test_closed_loop_laps_on_roboracer_track(cl_line, roboracer, tmp_path):
     scale = 0.8
-    result = drive(cl_line, roboracer, laps=2, controller=ControllerConfig(speed_scale=scale))
+    track = BuiltinTracks().load("roboracer-l", 0.1)
+    result = drive(cl_line, roboracer, laps=2, track=track, controller=ControllerConfig(speed_scale=scale))
     assert result.aborted == "" and len(result.laps) == 2
     planned_s = cl_line.meta.lap_time_s / scale
     for lap in result.laps:
@@ -63,7 +74,7 @@ def test_closed_loop_laps_on_roboracer_track(cl_line, roboracer, tmp_path):
         assert lap.mean_speed_mps == pytest.approx(cl_line.length_m / lap.lap_time_s, rel=0.05)
     s = result.summary()
     assert s["laps"] == 2 and s["lap_time_std_s"] < 0.1
-    png = plot_drive(result, tmp_path / "drive.png")
+    png = plot_drive(result, tmp_path / "drive.png", track=track)
     assert png.stat().st_size > 10_000
 
 
