@@ -39,6 +39,7 @@ BUILTIN_PLUGINS: dict[str, str] = {
     "solvers.mintime": "racebench.plugins.solvers.mintime",
     "telemetry.builtin": "racebench.plugins.telemetry.builtin",
     "commands.dataset": "racebench.plugins.commands.dataset",
+    "commands.bridge": "racebench.plugins.commands.bridge",
 }
 """Built-in plugin name → module. Loaded exactly like third-party entry points."""
 
