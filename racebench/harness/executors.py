@@ -133,7 +133,9 @@ def local_dask(workers: int, threads_per_worker: int = 1, retries: int = 1) -> D
         import dask
         from distributed import Client, LocalCluster
 
-        with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
+        # one run per worker at a time (saturation 1): a dying worker takes only its own run with it
+        with dask.config.set({"distributed.scheduler.allowed-failures": retries,
+                              "distributed.scheduler.worker-saturation": 1.0}):
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                    dashboard_address=None, env=thread_environment(threads_per_worker))
         client = Client(cluster)

@@ -8,7 +8,7 @@ from racebench import SolverResult, hookimpl
 from racebench.qss import solve_qss
 
 MARKER_ENV = "RACEBENCH_TEST_CRASH_MARKER"
-"""If set, the process dies only while this file does not exist yet (it is created first)."""
+"""A file holding how many more times the process dies on the chicane (counted down)."""
 
 
 class CrashOnChicane:
@@ -20,12 +20,11 @@ class CrashOnChicane:
         return None
 
     def solve(self, seed, vehicle, options):
-        if seed.track.name == "builtin:chicane":
-            marker = os.environ.get(MARKER_ENV)
-            if not marker or not Path(marker).exists():
-                if marker:
-                    Path(marker).touch()
-                os._exit(17)
+        counter = Path(os.environ[MARKER_ENV])
+        deaths = int(counter.read_text() or 0)
+        if seed.track.name == "builtin:chicane" and deaths > 0:
+            counter.write_text(str(deaths - 1))
+            os._exit(17)
         return SolverResult(raceline=solve_qss(seed, vehicle))
 
 

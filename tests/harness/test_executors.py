@@ -8,6 +8,7 @@ from racebench.harness.planning import TrackResolver, plan_runs
 from racebench.harness.plugins import PLUGINS_ENV, load_registry
 from racebench.harness.results import ResultStore
 from racebench.harness.runner import run_plan
+from tests.harness.crash_plugin import MARKER_ENV
 
 TRACKS = "builtin:hairpin,builtin:chicane,builtin:sweepers"
 TIMING = ("init_time_s", "solve_time_s", "total_time_s", "timestamp", "time_solve_s", "time_qss_s", "time_qp_s",
@@ -15,19 +16,16 @@ TIMING = ("init_time_s", "solve_time_s", "total_time_s", "timestamp", "time_solv
 
 
 @pytest.fixture(scope="module")
-def cluster():
-    """Two worker processes, no retries: a run whose worker dies is recorded as failed."""
-    import dask
-    from distributed import Client, LocalCluster
-
+def cluster(tmp_path_factory):
+    """Two worker processes made by ``--workers 2``'s own factory; one retry of a run whose worker died."""
     mp = pytest.MonkeyPatch()
     mp.setenv(PLUGINS_ENV, "tests.harness.crash_plugin")
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-        lc = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
-    client = Client(lc)
-    yield DaskExecutor("local", lambda: (client, lambda: None), workers=2)
-    client.close()
-    lc.close()
+    marker = tmp_path_factory.mktemp("crash") / "deaths"
+    marker.write_text("0")
+    mp.setenv(MARKER_ENV, str(marker))  # workers inherit it: how often the crash solver dies
+    client, close = local_dask(2, retries=1).client_factory()
+    yield DaskExecutor("local", lambda: (client, lambda: None), workers=2), marker
+    close()
     mp.undo()
 
 
@@ -45,17 +43,20 @@ def run(tmp_path, name, solvers, executor=None, resume=False, inits="cl,mc"):
 
 def test_two_workers_give_the_sequential_rows(cluster, tmp_path):
     seq, _ = run(tmp_path, "seq", "qss,mincurv")
-    par, records = run(tmp_path, "par", "qss,mincurv", cluster)
+    par, records = run(tmp_path, "par", "qss,mincurv", cluster[0])
     assert len(records) == 12 and {r.machine["workers"] for r in records} == {"2"}
     pd.testing.assert_frame_equal(comparable(seq), comparable(par))
     for key in comparable(seq).run_key:  # the lines too, bit for bit
         pd.testing.assert_frame_equal(seq.line(key), par.line(key))
 
 
-def test_a_dead_worker_fails_its_run_and_the_rest_is_there(cluster, tmp_path, monkeypatch):
-    store, records = run(tmp_path, "dead", "crash,qss", cluster, inits="cl")
+def test_a_run_whose_worker_keeps_dying_fails_and_the_rest_is_there(cluster, tmp_path):
+    executor, marker = cluster
+    marker.write_text("5")  # more deaths than retries
+    store, records = run(tmp_path, "dead", "crash,qss", executor, inits="cl")
     by = {(r.track, r.solver): r for r in records}
     assert len(records) == 6 == len(store.rows()) == len({r.run_key for r in records})
+    assert marker.read_text() == "3"  # it died twice: the first time and on its one retry
     dead = by[("builtin:chicane", "crash")]
     assert dead.status == "failed" and "worker process died" in dead.message
     assert all(r.status == "ok" for k, r in by.items() if k != ("builtin:chicane", "crash")), [(k, r.message) for k, r in by.items()]
@@ -63,7 +64,7 @@ def test_a_dead_worker_fails_its_run_and_the_rest_is_there(cluster, tmp_path, mo
 
 
 def test_resume_across_executors_runs_only_what_is_missing(cluster, tmp_path):
-    store, first = run(tmp_path, "r", "qss", cluster)
+    store, first = run(tmp_path, "r", "qss", cluster[0])
     for rec in first[:2]:
         store.run_path(rec.run_key).unlink()
     _, again = run(tmp_path, "r", "qss", resume=True)  # sequential finishes the distributed run
@@ -72,8 +73,26 @@ def test_resume_across_executors_runs_only_what_is_missing(cluster, tmp_path):
     assert len(pd.read_parquet(store.table_path)) == 6
 
 
-def test_a_run_whose_worker_dies_once_is_retried(tmp_path, monkeypatch):
-    monkeypatch.setenv(PLUGINS_ENV, "tests.harness.crash_plugin")
-    monkeypatch.setenv("RACEBENCH_TEST_CRASH_MARKER", str(tmp_path / "died-once"))
-    _, records = run(tmp_path, "retry", "crash", local_dask(2, retries=1), inits="cl")
-    assert [r.status for r in records] == ["ok"] * 3 and (tmp_path / "died-once").exists()
+def test_a_run_whose_worker_dies_once_is_retried(cluster, tmp_path):
+    executor, marker = cluster
+    marker.write_text("1")
+    _, records = run(tmp_path, "retry", "crash", executor, inits="cl")
+    assert [r.status for r in records] == ["ok"] * 3 and marker.read_text() == "0"
+
+
+def test_slurm_job_script_carries_the_settings_and_thread_caps():
+    from racebench.harness.executors import slurm_cluster
+
+    cluster, jobs = slurm_cluster({"queue": "gpu", "account": "lab", "walltime": "02:00:00", "cores": "4",
+                                   "memory": "16GB", "jobs": "3"}, threads_per_worker=2)
+    try:
+        script = cluster.job_script()
+    finally:
+        cluster.close()
+    assert jobs == 3
+    for words in ("#SBATCH -p gpu", "#SBATCH -A lab", "#SBATCH -t 02:00:00", "export OMP_NUM_THREADS=2"):
+        assert words in script, words
+    from racebench.errors import InputError
+
+    with pytest.raises(InputError, match="--slurm qeue=...: unknown setting"):
+        slurm_cluster({"qeue": "gpu"})
