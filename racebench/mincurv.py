@@ -46,6 +46,11 @@ BACKENDS = ("clarabel", "cvxpy")
 DEFAULT_MAX_ITERATIONS = 20
 DEFAULT_TOL_RADPM = 1e-3
 DEFAULT_QP_MAX_ITER = 200  # Clarabel's own default
+DEFAULT_WEIGHTED = True
+"""Minimize ∫κ²ds (each point's κ² weighted by the line's own segment lengths), a property of
+the line alone. Unweighted, Σκ² counts the track's grid points: moving the line outwards in a
+corner spreads the same curvature over fewer points per metre, which the exact model exploits
+(Spielberg: ∫κ²ds 0.251 against 0.243, lap 0.9 s slower; docs/mincurv.md)."""
 DEFAULT_MIN_SPACING_RATIO = 0.5
 """1 − α·κ_ref ≥ this: without it the IQP oscillates or diverges on TUM tracks whose reference
 line bends tighter than the half-width (Norisring: see docs/mincurv.md)."""
@@ -73,6 +78,14 @@ class Linearization:
     """∂κ/∂M^x with the first derivatives frozen: −y'/|p'|³."""
     qy: np.ndarray
     """∂κ/∂M^y with the first derivatives frozen: x'/|p'|³."""
+    p_m: np.ndarray | None = None
+    """The points (N, 2)."""
+    m_1pm: np.ndarray | None = None
+    """Second derivatives M at the knots (N, 2), 1/m."""
+    d1: np.ndarray | None = None
+    """First derivatives p' at the knots (N, 2), unit-free (≈ unit tangents)."""
+    kappa_mid_radpm: np.ndarray | None = None
+    """Curvature of the spline at the middle of each segment (i to i+1)."""
 
 
 @dataclass
@@ -114,7 +127,38 @@ def linearize(points_xy: np.ndarray) -> Linearization:
     speed3 = np.hypot(d1[:, 0], d1[:, 1]) ** 3
     qx, qy = -d1[:, 1] / speed3, d1[:, 0] / speed3
     kappa = qx * d2[:, 0] + qy * d2[:, 1]
-    return Linearization(h_m=np.diff(knots), kappa_radpm=kappa, qx=qx, qy=qy)
+    p = np.asarray(points_xy, float)
+    h = np.diff(knots)
+    d1m, d2m = _midpoint_derivatives(p, d2, h)
+    kappa_mid = (d1m[:, 0] * d2m[:, 1] - d1m[:, 1] * d2m[:, 0]) / np.hypot(d1m[:, 0], d1m[:, 1]) ** 3
+    return Linearization(h_m=h, kappa_radpm=kappa, qx=qx, qy=qy, p_m=p, m_1pm=d2, d1=d1,
+                         kappa_mid_radpm=kappa_mid)
+
+
+def _midpoint_derivatives(p, m, h):
+    """p' and p'' of the cubic spline halfway along each segment, from the points and M."""
+    m_nxt = np.roll(m, -1, axis=0)
+    d1 = (np.roll(p, -1, axis=0) - p) / h[:, None] - h[:, None] * (m_nxt - m) / 24.0
+    return d1, 0.5 * (m + m_nxt)
+
+
+def simpson_weights(h_m: np.ndarray, weighted: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Weights of κ² at the knots and at the segment midpoints in the objective.
+
+    Simpson's rule on each segment: ∫κ²ds ≈ Σ h_i (κ_i² + 4κ_{i+½}² + κ_{i+1}²)/6 (``weighted``);
+    unweighted, the same rule per unit segment length, so Σκ² of a line whose curvature does
+    not vary along a segment is the plain Σ_i κ_i². Sampling the middle of each segment as well
+    keeps the optimum from hiding curvature between the knots.
+    """
+    if weighted:
+        return (h_m + np.roll(h_m, 1)) / 6.0, 4.0 * h_m / 6.0
+    return np.full_like(h_m, 1.0 / 3.0), np.full_like(h_m, 2.0 / 3.0)
+
+
+def line_cost(lin: Linearization, weighted: bool = False) -> float:
+    """The objective of :func:`min_curvature`: Σκ² over knots and segment midpoints (Simpson)."""
+    w_k, w_m = simpson_weights(lin.h_m, weighted)
+    return float(np.sum(w_k * lin.kappa_radpm**2) + np.sum(w_m * lin.kappa_mid_radpm**2))
 
 
 def line_curvature(track: Track, d_m) -> np.ndarray:
@@ -191,39 +235,142 @@ def _weights(h_m: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- QP data
+LINEARIZATIONS = ("exact", "frozen")
+
+
 @dataclass(frozen=True)
 class _QpData:
-    """The numbers of one linearized QP, as per-point vectors (length N)."""
+    """The numbers of one linearized QP, as per-point vectors (length N).
+
+    Equality rows i (per coordinate c): T_i·(M^c_{i−1}, M^c_i, M^c_{i+1}) + G^c_i·(α_{i−1}, α_i,
+    α_{i+1}) = r^c_i. Objective: over the blocks, Σ (e_i + j_a0·α_i + j_a1·α_{i+1} + j_x0·M^x_i
+    + j_x1·M^x_{i+1} + j_y0·M^y_i + j_y1·M^y_{i+1})², i.e. Σ w·(a linearized κ)².
+    """
 
     t_lo: np.ndarray  # T's band: coefficients of M_{i-1}, M_i, M_{i+1} in row i
     t_di: np.ndarray
     t_up: np.ndarray
-    ax: tuple[np.ndarray, np.ndarray, np.ndarray]  # (D diag(n_x))'s band, same layout
-    ay: tuple[np.ndarray, np.ndarray, np.ndarray]
-    rx: np.ndarray  # D c_x
+    gx: tuple[np.ndarray, np.ndarray, np.ndarray]  # coefficients of α_{i-1}, α_i, α_{i+1}
+    gy: tuple[np.ndarray, np.ndarray, np.ndarray]
+    rx: np.ndarray
     ry: np.ndarray
-    px: np.ndarray  # sqrt(w)·q_x: the objective is Σ (px·M^x + py·M^y)²
-    py: np.ndarray
+    blocks: list[tuple[dict[str, np.ndarray], np.ndarray]]
+    """Residual blocks (J, e), J's coefficients "a0", "a1", "x0", "x1", "y0", "y1" as above,
+    already scaled by √weight: the knots, then the segment midpoints."""
+    q_alpha: np.ndarray
+    """A linear term in α: Σκ²·∂w/∂α, the first-order change of the weights (``weighted``)."""
     lb: np.ndarray
     ub: np.ndarray
 
 
-def _qp_data(track: Track, lin: Linearization, lb, ub, weighted: bool) -> _QpData:
+def _qp_data(track: Track, lin: Linearization, alpha: np.ndarray, lb, ub, weighted: bool,
+             exact: bool = True) -> _QpData:
+    """The QP linearized at the line ``alpha`` (whose spline is ``lin``).
+
+    ``exact``: the full first-order model of the knots' curvature in (α, M): the chord knots
+    h(α) and the first derivatives p'(α, M) move with the line (:func:`curvature_jacobian`).
+    Otherwise Heilmeier's: h and p' frozen, κ = q_x·M^x + q_y·M^y.
+    """
     h = lin.h_m
     h_prev = np.roll(h, 1)
-    g, e = 1.0 / h_prev, 1.0 / h
-    f = -(g + e)
     nrm = track.normal
+    zero = np.zeros_like(h)
+    if exact:
+        g, r, raw = curvature_jacobian(lin, nrm, alpha)
+        blocks = [({k: np.sqrt(w) * v for k, v in jac.items()}, np.sqrt(w) * e)
+                  for (jac, e), w in zip(raw, simpson_weights(h, weighted))]
+        q_alpha = _weight_gradient(lin, nrm) if weighted else zero
+    else:
+        sw = np.sqrt(_weights(h)) if weighted else np.ones_like(h)
+        gp, ge = 1.0 / h_prev, 1.0 / h
+        g = tuple(np.stack([-gp * np.roll(nrm[:, c], 1), (gp + ge) * nrm[:, c],
+                            -ge * np.roll(nrm[:, c], -1)]) for c in (0, 1))
+        c_xy = np.column_stack([track.x_m, track.y_m])
+        r = [gp * (np.roll(c_xy[:, c], 1) - c_xy[:, c]) + ge * (np.roll(c_xy[:, c], -1) - c_xy[:, c])
+             for c in (0, 1)]
+        blocks = [({"a0": zero, "a1": zero, "x0": sw * lin.qx, "x1": zero, "y0": sw * lin.qy,
+                    "y1": zero}, zero)]
+        q_alpha = zero
+    return _QpData(t_lo=h_prev / 6.0, t_di=(h_prev + h) / 3.0, t_up=h / 6.0, gx=tuple(g[0]),
+                   gy=tuple(g[1]), rx=r[0], ry=r[1], blocks=blocks, q_alpha=q_alpha,
+                   lb=lb, ub=ub)
 
-    def band(v):
-        return g * np.roll(v, 1), f * v, e * np.roll(v, -1)
 
-    sw = np.sqrt(_weights(h)) if weighted else np.ones_like(h)
-    return _QpData(
-        t_lo=h_prev / 6.0, t_di=(h_prev + h) / 3.0, t_up=h / 6.0, ax=band(nrm[:, 0]),
-        ay=band(nrm[:, 1]), rx=sum(band(track.x_m)), ry=sum(band(track.y_m)),
-        px=sw * lin.qx, py=sw * lin.qy, lb=lb, ub=ub,
-    )
+def _weight_gradient(lin: Linearization, normal: np.ndarray) -> np.ndarray:
+    """∂/∂α of Σ w_k κ_k² + Σ w_m κ_m² through the Simpson weights (h moves with α), κ fixed."""
+    h, p = lin.h_m, lin.p_m
+    u = (np.roll(p, -1, axis=0) - p) / h[:, None]
+    h_a = -np.einsum("ij,ij->i", u, normal)
+    h_b = np.einsum("ij,ij->i", u, np.roll(normal, -1, axis=0))
+    k2, km2 = lin.kappa_radpm**2, lin.kappa_mid_radpm**2
+    c = (k2 + np.roll(k2, -1)) / 6.0 + 4.0 * km2 / 6.0  # ∂(cost)/∂h_j
+    return c * h_a + np.roll(c * h_b, 1)
+
+
+def curvature_jacobian(lin: Linearization, normal: np.ndarray, alpha: np.ndarray):
+    """First-order model of the knots' curvature of the chord-length spline, moved along normals.
+
+    The spline's M solve g(α, M) = T(h) M − D(h) P = 0 with P = c + α·n and h_i = |P_{i+1} − P_i|;
+    its first derivatives are p'_i = (P_{i+1} − P_i)/h_i − h_i (2M_i + M_{i+1})/6 and
+    κ_i = p'_i × M_i / |p'_i|³. Linearized at (α₀, M₀): the equality rows T₀ M + G α = T₀ M₀ + G α₀
+    with G = ∂g/∂α (h moves with α), and κ ≈ e + J·(α, M) with J = ∂κ/∂(α, M) through M, p' and h.
+    The same for the curvature halfway along each segment. Returns (G as (2, 3, N) bands per
+    coordinate, the right-hand sides (2, N), [(J's six coefficient vectors, e) at the knots,
+    the same at the midpoints]).
+    """
+    p, m, d1, h = lin.p_m, lin.m_1pm, lin.d1, lin.h_m
+    h_prev = np.roll(h, 1)
+    p_nxt, p_prv = np.roll(p, -1, axis=0), np.roll(p, 1, axis=0)
+    m_nxt, m_prv = np.roll(m, -1, axis=0), np.roll(m, 1, axis=0)
+    n_nxt, n_prv = np.roll(normal, -1, axis=0), np.roll(normal, 1, axis=0)
+    chord = p_nxt - p
+    u = chord / h[:, None]
+    h_a = -np.einsum("ij,ij->i", u, normal)  # ∂h_i/∂α_i
+    h_b = np.einsum("ij,ij->i", u, n_nxt)  # ∂h_i/∂α_{i+1}
+    h_a_prev, h_b_prev = np.roll(h_a, 1), np.roll(h_b, 1)
+    a = m_prv / 6.0 + m / 3.0 + (p_prv - p) / h_prev[:, None] ** 2  # ∂g_i/∂h_{i−1}
+    b = m / 3.0 + m_nxt / 6.0 + chord / h[:, None] ** 2  # ∂g_i/∂h_i
+    gp, ge = 1.0 / h_prev, 1.0 / h
+    g = np.empty((2, 3, len(h)))
+    for c in (0, 1):
+        g[c, 0] = a[:, c] * h_a_prev - gp * n_prv[:, c]
+        g[c, 1] = a[:, c] * h_b_prev + b[:, c] * h_a + (gp + ge) * normal[:, c]
+        g[c, 2] = b[:, c] * h_b - ge * n_nxt[:, c]
+    # right-hand side T₀M₀ + Gα₀ = D₀P₀ + Gα₀
+    dp = gp[:, None] * (p_prv - p) + ge[:, None] * chord
+    al_prv, al_nxt = np.roll(alpha, 1), np.roll(alpha, -1)
+    r = np.stack([dp[:, c] + g[c, 0] * al_prv + g[c, 1] * alpha + g[c, 2] * al_nxt for c in (0, 1)])
+    speed = np.hypot(d1[:, 0], d1[:, 1])
+    kappa = lin.kappa_radpm
+    rx = m[:, 1] / speed**3 - 3.0 * kappa * d1[:, 0] / speed**2  # ∂κ/∂p'
+    ry = -m[:, 0] / speed**3 - 3.0 * kappa * d1[:, 1] / speed**2
+    v = -chord / h[:, None] ** 2 - (2.0 * m + m_nxt) / 6.0  # ∂p'/∂h_i
+    rv = rx * v[:, 0] + ry * v[:, 1]
+    jac = {
+        "a0": -(rx * normal[:, 0] + ry * normal[:, 1]) / h + rv * h_a,
+        "a1": (rx * n_nxt[:, 0] + ry * n_nxt[:, 1]) / h + rv * h_b,
+        "x0": lin.qx - rx * h / 3.0, "y0": lin.qy - ry * h / 3.0,
+        "x1": -rx * h / 6.0, "y1": -ry * h / 6.0,
+    }
+    # the middle of each segment: p' = chord/h − h (M_{i+1} − M_i)/24, p'' = (M_i + M_{i+1})/2
+    d1m, d2m = _midpoint_derivatives(p, m, h)
+    speed_m = np.hypot(d1m[:, 0], d1m[:, 1])
+    kappa_m = lin.kappa_mid_radpm
+    qmx, qmy = -d1m[:, 1] / speed_m**3, d1m[:, 0] / speed_m**3  # ∂κ/∂p''
+    rmx = d2m[:, 1] / speed_m**3 - 3.0 * kappa_m * d1m[:, 0] / speed_m**2  # ∂κ/∂p'
+    rmy = -d2m[:, 0] / speed_m**3 - 3.0 * kappa_m * d1m[:, 1] / speed_m**2
+    vm = -chord / h[:, None] ** 2 - (m_nxt - m) / 24.0  # ∂p'/∂h_i
+    rvm = rmx * vm[:, 0] + rmy * vm[:, 1]
+    jac_m = {
+        "a0": -(rmx * normal[:, 0] + rmy * normal[:, 1]) / h + rvm * h_a,
+        "a1": (rmx * n_nxt[:, 0] + rmy * n_nxt[:, 1]) / h + rvm * h_b,
+        "x0": 0.5 * qmx + rmx * h / 24.0, "x1": 0.5 * qmx - rmx * h / 24.0,
+        "y0": 0.5 * qmy + rmy * h / 24.0, "y1": 0.5 * qmy - rmy * h / 24.0,
+    }
+    z0 = (alpha, np.roll(alpha, -1), m[:, 0], m_nxt[:, 0], m[:, 1], m_nxt[:, 1])
+    e = kappa - sum(jac[k] * v for k, v in zip(_J_KEYS, z0))
+    e_m = kappa_m - sum(jac_m[k] * v for k, v in zip(_J_KEYS, z0))
+    return g, r, [(jac, e), (jac_m, e_m)]
 
 
 class _Assembler:
@@ -248,10 +395,12 @@ class _Assembler:
 
 
 class _ClarabelQP:
-    """Clarabel's own API on sparse matrices; one solver per N, updated in place.
+    """Clarabel's own API on sparse matrices; the pattern is built once per N, a solver per QP.
 
-    z = (α, M^x, M^y); min ½ zᵀPz with P's upper triangle 2·(px², px·py, py²) on (M^x_i, M^y_i);
+    z = (α, M^x, M^y); min ½ zᵀPz + qᵀz with P = 2 JᵀJ (upper triangle), q = 2 Jᵀe;
     A's rows: x-equalities, y-equalities (zero cone), α ≤ ub, −α ≤ −lb (nonnegative cone).
+    A new Clarabel solver per QP: ``DefaultSolver.update`` would keep state from the data it was
+    built with (its equilibration), so a result would depend on what that solver saw before.
     """
 
     def __init__(self, n: int, qp_max_iter: int):
@@ -265,28 +414,41 @@ class _ClarabelQP:
             a_ + lo, a_ + idx, a_ + up, my + lo, my + idx, my + up,
             a_ + idx, a_ + idx])
         self._a = _Assembler(rows, cols, (4 * n, 3 * n))
-        self._p = _Assembler(np.concatenate([mx + idx, mx + idx, my + idx]),
-                             np.concatenate([mx + idx, my + idx, my + idx]), (3 * n, 3 * n))
+        # residual i touches these six variables, in the order of _J_KEYS
+        self._vars = np.stack([a_ + idx, a_ + up, mx + idx, mx + up, my + idx, my + up])
+        pr, pc = [], []
+        for k in range(6):
+            for l in range(k, 6):
+                r, c = self._vars[k], self._vars[l]
+                pr.append(np.minimum(r, c))
+                pc.append(np.maximum(r, c))
+        self._p = _Assembler(np.concatenate(pr), np.concatenate(pc), (3 * n, 3 * n))
         self.cones = [clarabel.ZeroConeT(2 * n), clarabel.NonnegativeConeT(2 * n)]
-        self.q = np.zeros(3 * n)
-        self.solver = None
 
     def solve(self, qd: _QpData):
-        ones = np.ones(self.n)
+        n = self.n
+        ones = np.ones(n)
         a_data = self._a.data(np.concatenate([
-            -qd.ax[0], -qd.ax[1], -qd.ax[2], qd.t_lo, qd.t_di, qd.t_up,
-            -qd.ay[0], -qd.ay[1], -qd.ay[2], qd.t_lo, qd.t_di, qd.t_up, ones, -ones]))
-        p_data = self._p.data(2.0 * np.concatenate([qd.px * qd.px, qd.px * qd.py, qd.py * qd.py]))
+            qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
+            qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up, ones, -ones]))
+        # (e + Σ_k J_k z_k)² = ½ zᵀPz + qᵀz + eᵀe with P_kk = 2 J_k², P_kl = 2 J_k J_l (upper
+        # triangle) and q_k = 2 J_k e; summed over the residual blocks (same variables)
+        p_vals = sum(np.concatenate([2.0 * j[_J_KEYS[k]] * j[_J_KEYS[l]] for k in range(6) for l in range(k, 6)])
+                     for j, _ in qd.blocks)
+        p_data = self._p.data(p_vals)
+        q_vals = sum(2.0 * np.stack([j[k] for k in _J_KEYS]) * e for j, e in qd.blocks)
+        q = np.bincount(self._vars.ravel(), weights=q_vals.ravel(), minlength=3 * n)
+        q[:n] += qd.q_alpha
         b = np.concatenate([qd.rx, qd.ry, qd.ub, -qd.lb])
-        if self.solver is None:
-            p, a = self._p.with_data(p_data), self._a.with_data(a_data)
-            self.solver = clarabel.DefaultSolver(p, self.q, a, b, self.cones, _settings(self.qp_max_iter))
-        else:
-            self.solver.update(P=p_data, A=a_data, b=b)
-        sol = self.solver.solve()
+        solver = clarabel.DefaultSolver(self._p.with_data(p_data), q, self._a.with_data(a_data), b,
+                                        self.cones, _settings(self.qp_max_iter))
+        sol = solver.solve()
         status = str(sol.status).split(".")[-1]
         x = np.asarray(sol.x)
-        return x[: self.n], x[self.n: 2 * self.n], x[2 * self.n:], status, int(sol.iterations)
+        return x[:n], x[n: 2 * n], x[2 * n:], status, int(sol.iterations)
+
+
+_J_KEYS = ("a0", "a1", "x0", "x1", "y0", "y1")
 
 
 CLARABEL_SETTINGS = {
@@ -308,7 +470,10 @@ def _settings(max_iter: int) -> clarabel.DefaultSettings:
 
 
 class _CvxpyQP:
-    """The same QP in cvxpy with Parameters (DPP): compiled once per N, then re-solved."""
+    """The same QP in cvxpy with Parameters (DPP): compiled once per N, then re-solved.
+
+    ``warm_start=False``: cvxpy would otherwise reuse its Clarabel solver through ``update``.
+    """
 
     def __init__(self, n: int, qp_max_iter: int):
         import cvxpy as cp
@@ -318,8 +483,8 @@ class _CvxpyQP:
         ones = np.ones(n)
         s_lo = sp.csr_matrix((ones, (idx, (idx - 1) % n)), shape=(n, n))  # (S_lo v)_i = v_{i-1}
         s_up = sp.csr_matrix((ones, (idx, (idx + 1) % n)), shape=(n, n))
-        names = ("t_lo", "t_di", "t_up", "ax0", "ax1", "ax2", "ay0", "ay1", "ay2", "rx", "ry",
-                 "px", "py", "lb", "ub")
+        names = ("t_lo", "t_di", "t_up", "gx0", "gx1", "gx2", "gy0", "gy1", "gy2", "rx", "ry",
+                 "lb", "ub", "q_alpha") + tuple(f"{b}{k}" for b in "jm" for k in _J_KEYS) + ("ej", "em")
         par = {k: cp.Parameter(n, name=k) for k in names}
         alpha, mx, my = cp.Variable(n), cp.Variable(n), cp.Variable(n)
 
@@ -328,12 +493,17 @@ class _CvxpyQP:
 
         t = (par["t_lo"], par["t_di"], par["t_up"])
         cons = [
-            tri(*t, mx) - tri(par["ax0"], par["ax1"], par["ax2"], alpha) == par["rx"],
-            tri(*t, my) - tri(par["ay0"], par["ay1"], par["ay2"], alpha) == par["ry"],
+            tri(*t, mx) + tri(par["gx0"], par["gx1"], par["gx2"], alpha) == par["rx"],
+            tri(*t, my) + tri(par["gy0"], par["gy1"], par["gy2"], alpha) == par["ry"],
             alpha <= par["ub"], alpha >= par["lb"],
         ]
-        kappa = cp.multiply(par["px"], mx) + cp.multiply(par["py"], my)
-        self.problem = cp.Problem(cp.Minimize(cp.sum_squares(kappa)), cons)
+        cost = par["q_alpha"] @ alpha
+        for b in "jm":  # knots, midpoints
+            kappa = par[f"e{b}"]
+            for key, var in (("a", alpha), ("x", mx), ("y", my)):
+                kappa = kappa + cp.multiply(par[f"{b}{key}0"], var) + cp.multiply(par[f"{b}{key}1"], s_up @ var)
+            cost = cost + cp.sum_squares(kappa)
+        self.problem = cp.Problem(cp.Minimize(cost), cons)
         if not self.problem.is_dpp():
             raise AssertionError("the cvxpy minimum-curvature QP is not DPP")
         self.par, self.alpha, self.mx, self.my = par, alpha, mx, my
@@ -342,13 +512,17 @@ class _CvxpyQP:
         import cvxpy as cp
 
         vals = {"t_lo": qd.t_lo, "t_di": qd.t_di, "t_up": qd.t_up, "rx": qd.rx, "ry": qd.ry,
-                "px": qd.px, "py": qd.py, "lb": qd.lb, "ub": qd.ub}
-        vals.update({f"ax{k}": qd.ax[k] for k in range(3)})
-        vals.update({f"ay{k}": qd.ay[k] for k in range(3)})
+                "lb": qd.lb, "ub": qd.ub, "q_alpha": qd.q_alpha}
+        blocks = list(qd.blocks) + [({k: np.zeros(self.n) for k in _J_KEYS}, np.zeros(self.n))] * (2 - len(qd.blocks))
+        for b, (j, e) in zip("jm", blocks):
+            vals[f"e{b}"] = e
+            vals.update({f"{b}{k}": j[k] for k in _J_KEYS})
+        vals.update({f"gx{k}": qd.gx[k] for k in range(3)})
+        vals.update({f"gy{k}": qd.gy[k] for k in range(3)})
         for k, v in vals.items():
             self.par[k].value = v
         try:
-            self.problem.solve(solver=cp.CLARABEL, max_iter=self.qp_max_iter,
+            self.problem.solve(solver=cp.CLARABEL, warm_start=False, max_iter=self.qp_max_iter,
                                **{k: v for k, v in CLARABEL_SETTINGS.items() if k != "verbose"})
         except cp.SolverError as exc:
             return None, None, None, f"SolverError: {exc}", 0
@@ -365,7 +539,9 @@ _CACHE_SIZE = 8
 
 
 def _qp_for(backend: str, n: int, qp_max_iter: int):
-    """The cached QP object for (backend, N): built once, reused across iterations and tracks."""
+    """The QP structure for (backend, N): the sparsity pattern (Clarabel) or the compiled DPP
+    problem (cvxpy). Only structure is kept between calls, never a solver or its numbers, so a
+    result does not depend on what ran before."""
     key = (backend, n, qp_max_iter)
     qp = _CACHE.get(key)
     if qp is None:
@@ -378,30 +554,51 @@ def _qp_for(backend: str, n: int, qp_max_iter: int):
 
 
 # ---------------------------------------------------------------------- the solve
+MAX_STEP_HALVINGS = 12
+"""Backtracking of an IQP step: 1, ½, ¼, ... of the QP's step, until the line's true Σκ² does
+not rise; when none of these does, the IQP stops at the current line."""
+
+
+def _true_cost(track: Track, alpha: np.ndarray, weighted: bool) -> tuple[Linearization, float]:
+    lin = linearize(_points(track, alpha))
+    return lin, line_cost(lin, weighted)
+
+
 def min_curvature(
     track: Track,
     width_m: float,
     *,
     margin_m: float = 0.0,
-    weighted: bool = False,
+    weighted: bool = DEFAULT_WEIGHTED,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     tol_radpm: float = DEFAULT_TOL_RADPM,
     backend: str = "clarabel",
     bounds_m: tuple[np.ndarray, np.ndarray] | None = None,
     qp_max_iter: int = DEFAULT_QP_MAX_ITER,
     min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO,
+    linearization: str = "exact",
 ) -> MinCurvResult:
     """The minimum-curvature line on ``track`` for a vehicle ``width_m`` wide.
 
-    ``max_iterations`` = 1 solves the single QP linearized at the reference line; more
-    re-linearize (IQP) until max |κ_k − κ_{k−1}| < ``tol_radpm``. Raises :class:`InputError` for
-    infeasible bounds or bad options, :class:`QpFailure` when Clarabel does not solve a QP.
-    ``bounds_m`` = (lb, ub) replaces the bounds from ``width_m``/``margin_m`` (used to compare
-    with another line inside that line's own limits); ``qp_max_iter`` is Clarabel's
-    iteration limit per QP; ``min_spacing_ratio``: see :func:`frame_bounds`.
+    Each IQP iteration solves the QP linearized at the current line, then measures the true
+    Σκ² of the result (the chord-length spline through its own points) and backtracks the step
+    until that does not rise (:data:`MAX_STEP_HALVINGS`); so the objective never increases from
+    the reference line's. ``max_iterations`` = 1 solves the single QP linearized at the
+    reference line; more re-linearize until max |κ_k − κ_{k−1}| < ``tol_radpm``, or until no
+    step lowers Σκ². ``linearization``: ``exact`` (the chord knots and first derivatives move
+    with the line, :func:`curvature_jacobian`) or ``frozen`` (Heilmeier et al.: both frozen,
+    which favours the inside of a corner: on a ring it stops where the frozen model says so).
+    Raises :class:`InputError` for infeasible bounds or bad options, :class:`QpFailure` when
+    Clarabel does not solve a QP. ``bounds_m`` = (lb, ub) replaces the bounds from
+    ``width_m``/``margin_m`` (used to compare with another line inside that line's own limits);
+    ``qp_max_iter`` is Clarabel's iteration limit per QP; ``min_spacing_ratio``: see
+    :func:`frame_bounds`. The same inputs give bit-identical results whatever ran before.
     """
     if backend not in BACKENDS:
         raise InputError(f"unknown minimum-curvature backend '{backend}' (known: {', '.join(BACKENDS)})")
+    if linearization not in LINEARIZATIONS:
+        raise InputError(f"unknown minimum-curvature linearization '{linearization}' "
+                         f"(known: {', '.join(LINEARIZATIONS)})")
     if int(max_iterations) < 1:
         raise InputError(f"max_iterations must be ≥ 1 (got {max_iterations})")
     if not (np.isfinite(tol_radpm) and tol_radpm > 0):
@@ -419,47 +616,66 @@ def min_curvature(
     lb, ub = frame_bounds(track, lb, ub, min_spacing_ratio)
     n = track.n_points
     alpha = np.zeros(n)
-    lin = linearize(_points(track, alpha))
+    lin, cost = _true_cost(track, alpha, weighted)
     t0 = time.perf_counter()
     qp = _qp_for(backend, n, int(qp_max_iter))
     timings = {"setup": time.perf_counter() - t0, "linearize": 0.0, "qp": 0.0}
     history: list[dict[str, float]] = [
-        {"iter": 0, "objective": curvature_cost(lin.kappa_radpm, lin.h_m if weighted else None),
-         "dkappa_max_radpm": float("nan"), "lin_error_radpm": float("nan"), "qp_s": 0.0,
-         "qp_iterations": 0}
+        {"iter": 0, "objective": cost, "dkappa_max_radpm": float("nan"),
+         "lin_error_radpm": float("nan"), "qp_s": 0.0, "qp_iterations": 0, "step": 0.0}
     ]
     converged, status, k = False, "", 0
+    model = linearization
     for k in range(1, int(max_iterations) + 1):
         t0 = time.perf_counter()
-        qd = _qp_data(track, lin, lb, ub, weighted)
+        qd = _qp_data(track, lin, alpha, lb, ub, weighted, exact=model == "exact")
         timings["linearize"] += time.perf_counter() - t0
         t0 = time.perf_counter()
-        a_new, mx, my, status, qp_iters = qp.solve(qd)
+        a_qp, mx, my, status, qp_iters = qp.solve(qd)
         dt = time.perf_counter() - t0
         timings["qp"] += dt
-        if status not in _OK_STATUSES or a_new is None:
+        if status not in _OK_STATUSES or a_qp is None:
             raise QpFailure(
                 f"track {track.name}: Clarabel did not solve the minimum-curvature QP of IQP "
                 f"iteration {k} (status {status})", status)
-        a_new = np.clip(a_new, lb, ub)
+        a_qp = np.clip(a_qp, lb, ub)
         t0 = time.perf_counter()
-        lin_new = linearize(_points(track, a_new))
-        timings["linearize"] += time.perf_counter() - t0
-        kappa_pred = lin.qx * mx + lin.qy * my
+        j, e = qd.blocks[0]
+        kappa_pred = e + sum(j[key] * v for key, v in zip(
+            _J_KEYS, (a_qp, np.roll(a_qp, -1), mx, np.roll(mx, -1), my, np.roll(my, -1))))
+        kappa_pred = kappa_pred / np.sqrt(simpson_weights(lin.h_m, weighted)[0] if model == "exact"
+                                          else (_weights(lin.h_m) if weighted else 1.0))
+        step, a_new = 1.0, a_qp
+        lin_new, cost_new = _true_cost(track, a_new, weighted)
+        lin_error = float(np.max(np.abs(kappa_pred - lin_new.kappa_radpm)))
         dkappa = float(np.max(np.abs(lin_new.kappa_radpm - lin.kappa_radpm)))
+        halvings = 0
+        while not cost_new <= cost and halvings < MAX_STEP_HALVINGS:
+            halvings += 1
+            step *= 0.5
+            a_new = alpha + step * (a_qp - alpha)
+            lin_new, cost_new = _true_cost(track, a_new, weighted)
+        timings["linearize"] += time.perf_counter() - t0
+        accepted = cost_new <= cost
+        dkappa_step = float(np.max(np.abs(lin_new.kappa_radpm - lin.kappa_radpm))) if accepted else 0.0
         history.append({
-            "iter": k, "objective": curvature_cost(lin_new.kappa_radpm, lin_new.h_m if weighted else None),
-            "dkappa_max_radpm": dkappa,
-            "lin_error_radpm": float(np.max(np.abs(kappa_pred - lin_new.kappa_radpm))),
-            "qp_s": dt, "qp_iterations": qp_iters,
+            "iter": k, "objective": cost_new if accepted else cost,
+            "dkappa_max_radpm": dkappa_step if accepted else dkappa,
+            "lin_error_radpm": lin_error, "qp_s": dt, "qp_iterations": qp_iters,
+            "step": step if accepted else 0.0, "exact": float(model == "exact"),
         })
-        alpha, lin = a_new, lin_new
-        if dkappa < tol_radpm:
+        if accepted:
+            alpha, lin, cost = a_new, lin_new, cost_new
+        if not accepted:
+            # no step along the QP's direction lowers Σκ²: the line is (numerically) stationary
+            converged = dkappa < tol_radpm or np.max(np.abs(a_qp - alpha)) < 1e-6
+            break
+        if dkappa_step < tol_radpm:
             converged = True
             break
     timings["total"] = time.perf_counter() - t_start
     return MinCurvResult(
-        d_m=alpha, kappa_radpm=lin.kappa_radpm, objective=history[-1]["objective"], iterations=k,
+        d_m=alpha, kappa_radpm=lin.kappa_radpm, objective=cost, iterations=k,
         converged=converged, solver_status=status, lower_m=lb, upper_m=ub, timings_s=timings,
         history=history,
     )

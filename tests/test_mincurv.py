@@ -58,23 +58,91 @@ def test_circle_reference_curvature_is_one_over_r():
     assert np.allclose(mc.line_curvature(track, np.zeros(track.n_points)), 1 / 50.0, rtol=5e-4)
 
 
-def test_circle_whose_inner_border_is_the_limit_keeps_alpha_zero_and_kappa_one_over_r():
-    # Heilmeier's model (first derivatives frozen) favours the shorter concentric circle: with
-    # the inner limit exactly at the reference line, the answer is α = 0, κ = 1/R.
-    track = circle(radius_m=50.0, w_left_m=1.0, w_right_m=6.0)
-    res = mc.min_curvature(track, width_m=2.0)
+@pytest.mark.parametrize("radius_m, w_left_m, w_right_m, width_m, margin_m", [
+    (10.0, 4.0, 4.0, 2.0, 0.0),  # the issue's ring: the old IQP ended at radius 7.25 m
+    (50.0, 5.0, 5.0, 2.0, 0.5),
+    (200.0, 6.0, 6.0, 2.5, 0.0),
+    (20.0, 2.0, 8.0, 2.0, 0.25),  # asymmetric: much more room outside
+    (50.0, 1.0, 6.0, 2.0, 0.0),  # inner limit at the reference line
+])
+def test_ring_line_is_the_outer_border_less_half_width_and_margin(radius_m, w_left_m, w_right_m,
+                                                                  width_m, margin_m):
+    # ∫κ²ds = 2π/r falls with r: the minimum-curvature line on a ring is its outer limit
+    track = circle(radius_m=radius_m, w_left_m=w_left_m, w_right_m=w_right_m,
+                   n=max(int(2 * np.pi * radius_m / 1.0), 128))
+    res = mc.min_curvature(track, width_m=width_m, margin_m=margin_m, min_spacing_ratio=0.0)
+    outer = -(w_right_m - 0.5 * width_m - margin_m)  # d < 0 is away from the centre
     assert res.converged
-    assert np.max(np.abs(res.d_m)) < 1e-6
-    assert np.allclose(res.kappa_radpm, 1 / 50.0, rtol=5e-4)
+    assert np.allclose(res.d_m, outer, atol=1e-6)
+    assert np.allclose(res.kappa_radpm, 1 / (radius_m - outer), rtol=5e-4)
+    objectives = [h["objective"] for h in res.history]
+    assert all(b <= a for a, b in zip(objectives, objectives[1:]))  # never rises
+    assert res.objective == pytest.approx(2 * np.pi / (radius_m - outer), rel=1e-3)  # ∫κ²ds
+    # unweighted Σκ² (N/r²) also falls with r
+    flat = mc.min_curvature(track, width_m=width_m, margin_m=margin_m, min_spacing_ratio=0.0,
+                            weighted=False)
+    assert np.allclose(flat.d_m, outer, atol=1e-6)
 
 
-def test_wide_circle_line_is_the_concentric_circle_at_the_inner_limit():
-    track = circle(radius_m=50.0, w_left_m=5.0, w_right_m=5.0)
-    res = mc.min_curvature(track, width_m=2.0, margin_m=0.5, min_spacing_ratio=0.0)
-    inner = 5.0 - 1.0 - 0.5
-    assert np.allclose(res.d_m, inner, atol=1e-5)
-    assert np.allclose(res.kappa_radpm, 1 / (50.0 - inner), rtol=5e-4)
-    assert np.allclose(res.upper_m, inner) and np.allclose(res.lower_m, -inner)
+def test_frozen_model_on_a_ring_is_rejected_rather_than_raising_the_curvature():
+    # Heilmeier's frozen-derivative model moves a ring's line inwards (more curvature): the
+    # IQP measures the line's true cost and keeps the reference line instead
+    track = circle(radius_m=10.0, w_left_m=4.0, w_right_m=4.0, n=64)
+    res = mc.min_curvature(track, width_m=2.0, linearization="frozen", min_spacing_ratio=0.0)
+    assert np.max(np.abs(res.d_m)) == 0.0
+    assert res.objective == res.history[0]["objective"]
+    assert res.history[-1]["step"] == 0.0
+
+
+def test_exact_model_is_the_derivative_of_the_splines_curvature():
+    # J = ∂κ/∂(α, M) with T₀ dM + G dα = 0 gives the total dκ/dα: compare with central differences
+    n = 40
+    th = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    track = Track.from_grid(60 * np.cos(th), 30 * np.sin(th), np.full(n, 5.0), np.full(n, 5.0),
+                            length_m=2 * np.pi * 45, name="e")
+    alpha = np.random.default_rng(0).uniform(-2, 2, n)
+    lin = mc.linearize(mc._points(track, alpha))
+    g, r, blocks = mc.curvature_jacobian(lin, track.normal, alpha)
+    t_mat = mc.spline_system(lin.h_m)[0].toarray()
+
+    def band(b):
+        out = np.zeros((n, n))
+        for k, off in enumerate((-1, 0, 1)):
+            out[np.arange(n), (np.arange(n) + off) % n] += b[k]
+        return out
+
+    def two(j0, j1):
+        out = np.diag(j0)
+        out[np.arange(n), (np.arange(n) + 1) % n] += j1
+        return out
+
+    dm = [-np.linalg.solve(t_mat, band(g[c])) for c in (0, 1)]
+    m = lin.m_1pm
+    for c in (0, 1):  # the linearized spline equations hold at the linearization point
+        assert np.allclose(t_mat @ m[:, c] + band(g[c]) @ alpha, r[c], atol=1e-12)
+    eps = 1e-6
+    fd_k, fd_m = np.zeros((n, n)), np.zeros((n, n))
+    for j in range(n):
+        da = np.zeros(n)
+        da[j] = eps
+        hi, lo = (mc.linearize(mc._points(track, alpha + s * da)) for s in (1, -1))
+        fd_k[:, j] = (hi.kappa_radpm - lo.kappa_radpm) / (2 * eps)
+        fd_m[:, j] = (hi.kappa_mid_radpm - lo.kappa_mid_radpm) / (2 * eps)
+    for (jac, e), fd, kappa in zip(blocks, (fd_k, fd_m), (lin.kappa_radpm, lin.kappa_mid_radpm)):
+        total = two(jac["a0"], jac["a1"]) + two(jac["x0"], jac["x1"]) @ dm[0] + two(jac["y0"], jac["y1"]) @ dm[1]
+        assert np.max(np.abs(total - fd)) < 1e-7 * np.max(np.abs(fd))
+        at_0 = e + two(jac["a0"], jac["a1"]) @ alpha + two(jac["x0"], jac["x1"]) @ m[:, 0] + two(jac["y0"], jac["y1"]) @ m[:, 1]
+        assert np.allclose(at_0, kappa, atol=1e-14)
+    # the weights' gradient (weighted objective, κ held fixed)
+    grad = mc._weight_gradient(lin, track.normal)
+
+    def cost_frozen_kappa(a):
+        wk, wm = mc.simpson_weights(mc.linearize(mc._points(track, a)).h_m, True)
+        return np.sum(wk * lin.kappa_radpm**2) + np.sum(wm * lin.kappa_mid_radpm**2)
+
+    fd = [(cost_frozen_kappa(alpha + eps * np.eye(n)[j]) - cost_frozen_kappa(alpha - eps * np.eye(n)[j])) / (2 * eps)
+          for j in range(n)]
+    assert np.allclose(grad, fd, atol=1e-8)
 
 
 def test_ellipse_line_is_inside_bounds_and_has_lower_curvature_than_centerline():
@@ -84,7 +152,9 @@ def test_ellipse_line_is_inside_bounds_and_has_lower_curvature_than_centerline()
     assert np.all(res.d_m <= track.w_left_m - half + 1e-9)
     assert np.all(res.d_m >= -track.w_right_m + half - 1e-9)
     k_cl = mc.line_curvature(track, np.zeros(track.n_points))
-    assert res.objective < 0.85 * mc.curvature_cost(k_cl)
+    cost_cl = mc.line_cost(mc.linearize(mc._points(track, np.zeros(track.n_points))), weighted=True)
+    assert res.objective < 0.85 * cost_cl
+    assert res.objective == pytest.approx(mc.line_cost(mc.linearize(mc._points(track, res.d_m)), True), rel=1e-12)
     assert np.max(np.abs(res.kappa_radpm)) < 0.6 * np.max(np.abs(k_cl))
     # the reported curvature is the line's own
     assert np.allclose(res.kappa_radpm, mc.line_curvature(track, res.d_m))
@@ -93,12 +163,17 @@ def test_ellipse_line_is_inside_bounds_and_has_lower_curvature_than_centerline()
     assert res.d_m.min() < -track.w_right_m[0] + half + 1e-3
 
 
-def test_weighted_objective_also_beats_the_centerline():
+def test_unweighted_objective_also_beats_the_centerline_and_each_is_best_on_its_own_measure():
     track = ellipse()
-    res = mc.min_curvature(track, width_m=2.0, weighted=True)
+    flat = mc.min_curvature(track, width_m=2.0, weighted=False)
+    geo = mc.min_curvature(track, width_m=2.0, weighted=True)
     lin_cl = mc.linearize(mc._points(track, np.zeros(track.n_points)))
-    assert res.converged
-    assert res.objective < 0.9 * mc.curvature_cost(lin_cl.kappa_radpm, lin_cl.h_m)
+    assert flat.converged and geo.converged
+    assert flat.objective < 0.9 * mc.line_cost(lin_cl, weighted=False)
+    # each line is the better one on the measure it minimizes (the old frozen model failed this)
+    lin_flat, lin_geo = (mc.linearize(mc._points(track, r.d_m)) for r in (flat, geo))
+    assert mc.line_cost(lin_flat, False) <= mc.line_cost(lin_geo, False)
+    assert mc.line_cost(lin_geo, True) <= mc.line_cost(lin_flat, True)
 
 
 def test_iqp_converges_and_the_curvature_change_falls_below_tol():
@@ -115,21 +190,33 @@ def test_iqp_converges_and_the_curvature_change_falls_below_tol():
     assert res.objective < single.objective
 
 
-def test_backends_agree_and_a_reused_solver_gives_the_fresh_answer():
+def test_same_call_gives_bit_identical_results_whatever_ran_before():
+    # the old cache reused one Clarabel solver per N through update(): b's answer depended on
+    # whether a had built that solver (hairpin: objectives 0.11493196565866212 / ...3366711035)
     a = ellipse()
     b = ellipse(a_m=50.0, b_m=36.0, half_width_m=5.0)
     b = b.resampled(b.length_m / a.n_points)  # same N, other numbers everywhere
     assert a.n_points == b.n_points
-    mc._CACHE.clear()
-    fresh_b = mc.min_curvature(b, width_m=2.0)
-    mc.min_curvature(a, width_m=2.0)  # the cached solver now holds a's numbers
-    reused_b = mc.min_curvature(b, width_m=2.0)
-    assert len([k for k in mc._CACHE if k[0] == "clarabel"]) == 1
-    assert np.allclose(reused_b.d_m, fresh_b.d_m, atol=1e-9)
+    for backend in mc.BACKENDS:
+        mc._CACHE.clear()
+        fresh_b = mc.min_curvature(b, width_m=2.0, backend=backend)
+        fresh_a = mc.min_curvature(a, width_m=2.0, backend=backend)  # a after b
+        again_b = mc.min_curvature(b, width_m=2.0, backend=backend)  # b after a
+        mc._CACHE.clear()
+        again_a = mc.min_curvature(a, width_m=2.0, backend=backend)  # a first
+        for one, two in ((fresh_b, again_b), (fresh_a, again_a)):
+            assert np.array_equal(one.d_m, two.d_m)
+            assert one.objective == two.objective
+            assert [h["qp_iterations"] for h in one.history] == [h["qp_iterations"] for h in two.history]
+
+
+def test_backends_agree():
+    b = ellipse(a_m=50.0, b_m=36.0, half_width_m=5.0)
+    direct = mc.min_curvature(b, width_m=2.0)
     via_cvxpy = mc.min_curvature(b, width_m=2.0, backend="cvxpy")
-    assert via_cvxpy.iterations == fresh_b.iterations
-    assert np.allclose(via_cvxpy.d_m, fresh_b.d_m, atol=1e-5)
-    assert via_cvxpy.objective == pytest.approx(fresh_b.objective, rel=1e-7)
+    assert via_cvxpy.iterations == direct.iterations
+    assert np.allclose(via_cvxpy.d_m, direct.d_m, atol=1e-5)
+    assert via_cvxpy.objective == pytest.approx(direct.objective, rel=1e-7)
 
 
 def test_infeasible_bounds_name_the_track_and_the_first_s():
@@ -154,7 +241,7 @@ def test_clarabel_failure_carries_clarabel_status():
 
 
 @pytest.mark.parametrize("name", ["Spielberg", "Oschersleben"])
-def test_tum_tracks_sum_kappa_sq_no_worse_than_tums_line_in_its_limits(name):
+def test_tum_tracks_integral_kappa_sq_no_worse_than_tums_line_in_its_limits(name):
     from racebench.plugins.tracks.tum import TumTracks
 
     tum_root()
@@ -166,9 +253,17 @@ def test_tum_tracks_sum_kappa_sq_no_worse_than_tums_line_in_its_limits(name):
     res = mc.min_curvature(track, width_m=0.0, bounds_m=bounds)
     assert res.converged
     assert np.all((res.d_m >= bounds[0] - 1e-9) & (res.d_m <= bounds[1] + 1e-9))
-    tum_cost = mc.curvature_cost(mc.line_curvature(track, d_tum))
+    tum_cost = mc.line_cost(mc.linearize(mc._points(track, d_tum)), weighted=True)  # ∫κ²ds
     assert res.objective <= tum_cost
-    assert np.sqrt(np.mean((res.d_m - d_tum) ** 2)) < 1.0  # the two lines agree closely
+    # TUM's line comes from Heilmeier's frozen model: ours with that model agrees closely (the
+    # exact model finds lines with less ∫κ²ds that differ more: Oschersleben 1.8 m RMSE)
+    frozen = mc.min_curvature(track, width_m=0.0, bounds_m=bounds, linearization="frozen")
+    assert np.sqrt(np.mean((frozen.d_m - d_tum) ** 2)) < 1.0
+    assert res.objective <= frozen.objective
+    # the converged line's true cost is no higher than after the first QP, and never rose
+    objectives = [h["objective"] for h in res.history]
+    assert res.objective <= objectives[1]
+    assert all(b <= a for a, b in zip(objectives, objectives[1:]))
 
 
 def test_frame_bound_keeps_the_line_off_the_centre_of_curvature():
@@ -176,7 +271,7 @@ def test_frame_bound_keeps_the_line_off_the_centre_of_curvature():
     track = circle(radius_m=8.0, w_left_m=7.5, w_right_m=3.0, n=200)
     res = mc.min_curvature(track, width_m=2.0, min_spacing_ratio=0.5)
     assert np.allclose(res.upper_m, 4.0, rtol=1e-3)  # (1 − ρ)·R, R from the track's spline
-    assert np.allclose(res.d_m, res.upper_m, atol=1e-6)
+    assert np.allclose(res.d_m, -2.0, atol=1e-6)  # and the line is the outer limit
     assert np.allclose(res.kappa_radpm, 1 / (8.0 - res.d_m), rtol=5e-4)
     loose = mc.min_curvature(track, width_m=2.0, min_spacing_ratio=0.0)
     assert np.allclose(loose.upper_m, 6.5)
@@ -188,3 +283,19 @@ def test_frame_bound_without_room_names_track_and_s():
         mc.min_curvature(track, width_m=11.0)
     with pytest.raises(InputError, match="min_spacing_ratio"):
         mc.min_curvature(track, width_m=2.0, min_spacing_ratio=1.0)
+
+
+@pytest.mark.parametrize("weighted", [True, False])
+def test_hairpin_line_never_raises_its_true_cost_and_repeats_bit_identically(weighted):
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+
+    track = BuiltinTracks().load("hairpin", 2.0)
+    res = mc.min_curvature(track, 2.0, weighted=weighted)
+    objectives = [h["objective"] for h in res.history]
+    assert res.converged
+    assert res.objective <= objectives[1] < objectives[0]
+    assert all(b <= a for a, b in zip(objectives, objectives[1:]))
+    # the reported cost is the line's own, measured from its points
+    assert res.objective == mc.line_cost(mc.linearize(mc._points(track, res.d_m)), weighted)
+    again = mc.min_curvature(track, 2.0, weighted=weighted)  # the issue: 4.86 cm apart before
+    assert np.array_equal(again.d_m, res.d_m) and again.objective == res.objective

@@ -6,7 +6,7 @@ on it. The seed only supplies the track: the IQP always starts at the reference 
 result does not depend on the seed.
 
 Options (``--option key=value``): ``width_m`` (default: the vehicle's optimization_width_m),
-``margin_m`` (0), ``weighted`` (false: Σκ²; true: Σκ²·segment length), ``iterations`` (IQP
+``margin_m`` (0), ``weighted`` (true: ∫κ²ds; false: Σκ² over the grid points), ``iterations`` (IQP
 cap, 20), ``tol_radpm`` (stop when max |Δκ| between iterations is below, 1e-3),
 ``backend`` (``clarabel``: Clarabel's API directly; ``cvxpy``: the same QP through cvxpy),
 ``qp_max_iter`` (Clarabel's iteration limit per QP, 200), ``min_spacing_ratio`` (0.5: the line
@@ -24,7 +24,7 @@ from racebench import hookimpl
 from racebench.errors import InputError
 from racebench.mincurv import (
     BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER,
-    DEFAULT_TOL_RADPM, MinCurvResult, QpFailure, min_curvature,
+    DEFAULT_TOL_RADPM, DEFAULT_WEIGHTED, MinCurvResult, QpFailure, min_curvature,
 )
 from racebench.plugins.solvers.qss import solve_qss
 from racebench.raceline import Raceline
@@ -41,7 +41,7 @@ class MinCurvOptions:
 
     width_m: float | None = None
     margin_m: float = 0.0
-    weighted: bool = False
+    weighted: bool = DEFAULT_WEIGHTED
     iterations: int = DEFAULT_MAX_ITERATIONS
     tol_radpm: float = DEFAULT_TOL_RADPM
     backend: str = "clarabel"
