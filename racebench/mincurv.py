@@ -539,13 +539,16 @@ _CACHE_SIZE = 8
 
 
 def _qp_for(backend: str, n: int, qp_max_iter: int):
-    """The QP structure for (backend, N): the sparsity pattern (Clarabel) or the compiled DPP
-    problem (cvxpy). Only structure is kept between calls, never a solver or its numbers, so a
-    result does not depend on what ran before."""
+    """The QP for (backend, N). Clarabel: built per call (keeping its sparsity pattern between
+    calls saved 3 %, within the noise; reusing a solver through ``update`` saved nothing and made
+    results depend on what ran before: docs/mincurv.md). cvxpy: the compiled DPP problem is
+    kept per N (structure only, no solver state), since compiling costs more than a solve."""
+    if backend == "clarabel":
+        return _ClarabelQP(n, qp_max_iter)
     key = (backend, n, qp_max_iter)
     qp = _CACHE.get(key)
     if qp is None:
-        qp = (_ClarabelQP if backend == "clarabel" else _CvxpyQP)(n, qp_max_iter)
+        qp = _CvxpyQP(n, qp_max_iter)
         _CACHE[key] = qp
         while len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)

@@ -25,6 +25,9 @@ from racebench.errors import InputError
 
 DEFAULT_STEP_M = 2.0
 MIN_RAW_POINTS = 8
+FOLD_RATIO = 1.2
+"""A track is rejected where its inner half-width exceeds the (smoothed) radius of curvature of
+its reference line by more than this factor (:func:`_check_width_vs_curvature`)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,6 +130,8 @@ class Track:
         s = np.arange(n) * (length_m / n)
         spl = _periodic_spline(s, x, y, length_m)
         heading, kappa = _heading_curvature(spl, s)
+        _check_width_vs_curvature(s, kappa, np.asarray(w_left_m, float), np.asarray(w_right_m, float),
+                                  float(length_m), source or name)
         return cls(
             name=name, s_m=s, x_m=x, y_m=y, heading_rad=heading, kappa_radpm=kappa,
             w_left_m=np.asarray(w_left_m, float), w_right_m=np.asarray(w_right_m, float),
@@ -337,6 +342,38 @@ def _validate_raw(x, y, wr, wl, where: str) -> None:
         bad = np.flatnonzero(arr <= 0)
         if len(bad):
             raise InputError(f"{where}: row {bad[0] + 1}: {label} must be > 0 (got {arr[bad[0]]})")
+
+
+def _check_width_vs_curvature(s, kappa, w_left, w_right, length: float, where: str) -> None:
+    """Reject a track whose inner border lies clearly beyond the reference line's centre of
+    curvature: there the normals cross inside the track, the border folds over itself and a
+    point has no unique Frenet coordinates.
+
+    Compared: the curvature averaged over s ± w (w the wider half-width, at least one step),
+    κ̄ = Δθ/Δs, and the inner half-width w_in; rejected where w_in·|κ̄| > :data:`FOLD_RATIO`.
+    Real data has short curvature peaks in hairpins and coarse grids overshoot there: on the
+    21 TUM tracks w·|κ| reaches 1.07 at single grid points (Shanghai; Sochi 1.02, Austin 1.003
+    at the 2 m step) and w_in·|κ̄| 1.15 (Shanghai at a 16 m step; ≤ 0.93 at 0.5–4 m). A 3 m
+    ring with ±6 m has w_in·|κ̄| = 2.
+    """
+    n = len(s)
+    step = length / n
+    turn = np.concatenate([[0.0], np.cumsum(kappa * step)])  # ∫κ ds at the midpoints between knots
+    s_mid = np.concatenate([[-0.5 * step], s + 0.5 * step])
+    total = turn[-1] - turn[0]
+    s_ext = np.concatenate([s_mid[:-1] - length, s_mid, s_mid[1:] + length])
+    t_ext = np.concatenate([turn[:-1] - total, turn, turn[1:] + total])
+    half = np.minimum(np.maximum(np.maximum(w_left, w_right), step), 0.25 * length)
+    k_mean = (np.interp(s + half, s_ext, t_ext) - np.interp(s - half, s_ext, t_ext)) / (2 * half)
+    inner = np.where(k_mean > 0, w_left, w_right)
+    bad = np.flatnonzero(inner * np.abs(k_mean) > FOLD_RATIO)
+    if len(bad):
+        i = bad[0]
+        side = "left" if k_mean[i] > 0 else "right"
+        raise InputError(
+            f"{where}: at s = {s[i]:.1f} m the {side} border ({inner[i]:.2f} m from the reference "
+            f"line) lies beyond the centre of curvature (radius {1 / abs(k_mean[i]):.2f} m over "
+            f"±{half[i]:.1f} m): the track folds over itself there")
 
 
 def _check_self_intersection(x, y, where: str) -> None:

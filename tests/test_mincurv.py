@@ -278,9 +278,9 @@ def test_frame_bound_keeps_the_line_off_the_centre_of_curvature():
 
 
 def test_frame_bound_without_room_names_track_and_s():
-    track = circle(radius_m=8.0, w_left_m=10.0, w_right_m=1.0, n=200)
+    track = circle(radius_m=8.0, w_left_m=7.5, w_right_m=1.0, n=200)
     with pytest.raises(InputError, match=r"track circle: at s = 0.0 m the reference line's curvature radius \(8.00 m\)"):
-        mc.min_curvature(track, width_m=11.0)
+        mc.min_curvature(track, width_m=4.0, min_spacing_ratio=0.9)
     with pytest.raises(InputError, match="min_spacing_ratio"):
         mc.min_curvature(track, width_m=2.0, min_spacing_ratio=1.0)
 

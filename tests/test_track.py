@@ -170,3 +170,29 @@ def test_self_intersecting_line(tmp_path, n):
 def test_bad_step():
     with pytest.raises(InputError, match="step_m must be > 0"):
         Track.from_points(*circle_points(50.0), name="c", step_m=0.0)
+
+
+def test_ring_narrower_than_its_width_is_rejected_naming_track_and_s(tmp_path):
+    # a 3 m ring with ±6 m: the inner border lies 3 m beyond the centre of the ring
+    x, y, w, _ = circle_points(3.0, n=120, half_width_m=6.0)
+    path = write(tmp_path, csv_text(x, y, w, w), name="ring.csv")
+    with pytest.raises(InputError, match=r"ring\.csv: at s = 0\.0 m the left border \(6\.00 m from the "
+                                         r"reference line\) lies beyond the centre of curvature \(radius 2\.99 m"):
+        read_track_csv(path, step_m=0.5)
+    th = np.linspace(0.0, 2 * np.pi, 60, endpoint=False)  # the same on an exact grid
+    with pytest.raises(InputError, match=r"^ring: at s = 0\.0 m the left border .*folds over itself there$"):
+        Track.from_grid(3 * np.cos(th), 3 * np.sin(th), np.full(60, 6.0), np.full(60, 6.0),
+                        length_m=6 * np.pi, name="ring")
+    # clockwise: the right border is the inner one; the error names where it first folds
+    w_r = np.full(60, 1.0)
+    w_r[40:] = 6.0
+    with pytest.raises(InputError, match=r"at s = 1[0-9]\.\d m the right border"):
+        Track.from_grid(3 * np.cos(-th), 3 * np.sin(-th), w_r, np.full(60, 1.0), length_m=6 * np.pi, name="cw")
+
+
+def test_width_up_to_the_radius_is_accepted():
+    # R = 10 m, ±4 m (the ring) and a border exactly at the centre of curvature
+    Track.from_points(*circle_points(10.0, n=200, half_width_m=4.0), name="ring10", step_m=0.5)
+    th = np.linspace(0.0, 2 * np.pi, 100, endpoint=False)
+    Track.from_grid(8 * np.cos(th), 8 * np.sin(th), np.full(100, 1.0), np.full(100, 8.0),
+                    length_m=16 * np.pi, name="ring8")
