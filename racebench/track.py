@@ -12,6 +12,7 @@ left; ``w_left_m`` and ``w_right_m`` are positive distances to the left and righ
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,6 +29,39 @@ MIN_RAW_POINTS = 8
 FOLD_RATIO = 1.2
 """A track is rejected where its inner half-width exceeds the (smoothed) radius of curvature of
 its reference line by more than this factor (:func:`_check_width_vs_curvature`)."""
+
+
+CROSSOVER_MIN_ANGLE_DEG = 20.0
+"""A crossover's two passes must cross at least this steeply (else the ambiguous zone is long)."""
+
+
+class CrossoverNotice(UserWarning):
+    """A track's reference line crosses itself at a grade-separated crossover (a figure-eight)."""
+
+
+@dataclass(frozen=True)
+class Crossover:
+    """Where the reference line passes over (or under) itself: a grade-separated crossing.
+
+    The passes are far apart along the line (:func:`_crossovers`); within ``radius_m`` of the
+    crossing point a point can be nearer the other pass than its own, so Frenet conversions
+    there follow s (a guess, or continuity along a path) rather than plain nearness.
+    """
+
+    s_a_m: float
+    """s of the first pass at the crossing."""
+    s_b_m: float
+    """s of the second pass (> s_a_m)."""
+    x_m: float
+    y_m: float
+    angle_deg: float
+    """Between the two passes' directions, in (0, 90]."""
+    radius_m: float
+    """Around (x, y), the region where both passes' corridors overlap."""
+
+    def describe(self) -> str:
+        return (f"crossover at ({self.x_m:.1f}, {self.y_m:.1f}) m: s = {self.s_a_m:.1f} m passes "
+                f"s = {self.s_b_m:.1f} m at {self.angle_deg:.0f}°")
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,6 +83,8 @@ class Track:
     lines: dict[str, np.ndarray] = field(default_factory=dict)
     """Named lateral offsets d(s) on this grid that come with the track (``gt``, ``tum-raceline``)."""
     meta: dict = field(default_factory=dict)
+    crossovers: tuple[Crossover, ...] = ()
+    """Grade-separated crossings of the reference line with itself (a figure-eight), by s."""
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -89,7 +125,7 @@ class Track:
                 f"{where}: reference line is not closed: the gap from the last point back to the "
                 f"first is {closing:.1f} m, {closing / np.median(seg[:-1]):.0f}× the median spacing"
             )
-        _check_self_intersection(x, y, where)
+        _check_self_intersection(x, y, where, min_separation_m=_min_separation(wr, wl))
 
         # Periodic interpolating spline through the raw points (chord-length parameter u),
         # sampled densely, then smoothed by a periodic penalized least-squares fit (the discrete
@@ -116,10 +152,14 @@ class Track:
         gx, gy = fine(u_grid).T
         w_r = np.interp(u_grid, u_raw, np.append(wr, wr[0]))
         w_l = np.interp(u_grid, u_raw, np.append(wl, wl[0]))
-        return cls.from_grid(
+        track = cls.from_grid(
             np.asarray(gx), np.asarray(gy), w_r, w_l, length_m=length, name=name,
             vehicle=vehicle, source=source,
         )
+        for c in track.crossovers:
+            warnings.warn(f"{where}: {c.describe()} (a grade-separated crossover: accepted)",
+                          CrossoverNotice, stacklevel=2)
+        return track
 
     @classmethod
     def from_grid(cls, x_m, y_m, w_right_m, w_left_m, *, length_m: float, name: str,
@@ -130,13 +170,14 @@ class Track:
         s = np.arange(n) * (length_m / n)
         spl = _periodic_spline(s, x, y, length_m)
         heading, kappa = _heading_curvature(spl, s)
-        _check_width_vs_curvature(s, kappa, np.asarray(w_left_m, float), np.asarray(w_right_m, float),
-                                  float(length_m), source or name)
+        w_l, w_r = np.asarray(w_left_m, float), np.asarray(w_right_m, float)
+        _check_width_vs_curvature(s, kappa, w_l, w_r, float(length_m), source or name)
+        crossovers = _crossovers(x, y, s, float(length_m), w_l, w_r, source or name)
         return cls(
             name=name, s_m=s, x_m=x, y_m=y, heading_rad=heading, kappa_radpm=kappa,
-            w_left_m=np.asarray(w_left_m, float), w_right_m=np.asarray(w_right_m, float),
+            w_left_m=w_l, w_right_m=w_r,
             length_m=float(length_m), step_m=float(length_m / n), vehicle=vehicle, source=source,
-            lines=dict(lines or {}), meta=dict(meta or {}),
+            lines=dict(lines or {}), meta=dict(meta or {}), crossovers=crossovers,
         )
 
     def resampled(self, step_m: float) -> "Track":
@@ -197,17 +238,23 @@ class Track:
         d = np.asarray(d_m, float)
         return p[..., 0] - d * t[..., 1], p[..., 1] + d * t[..., 0]
 
-    def to_frenet(self, x_m, y_m, s_guess_m=None) -> tuple[np.ndarray, np.ndarray]:
+    def to_frenet(self, x_m, y_m, s_guess_m=None, *, path: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Cartesian (x, y) → Frenet (s, d) by orthogonal projection onto c(s).
 
         The start comes from the nearest point of a dense sampling (KD-tree), or from
-        ``s_guess_m``; Newton iterations on (p − c(s))·c'(s) = 0 then make it exact.
+        ``s_guess_m``; Newton iterations on (p − c(s))·c'(s) = 0 then make it exact (they stay
+        on the pass of the start). Near a :class:`Crossover` the nearest pass need not be the
+        point's own: give ``s_guess_m``, or ``path=True`` when the points are consecutive
+        along a curve (a line, a lap): a point in a crossover's zone then takes the pass that
+        continues the s of the last point before the zone.
         """
         px, py = np.asarray(x_m, float), np.asarray(y_m, float)
         shape = np.broadcast(px, py).shape
         px, py = np.broadcast_to(px, shape).ravel(), np.broadcast_to(py, shape).ravel()
         if s_guess_m is None:
             s = self._nearest_s(px, py)
+            if path and self.crossovers:
+                s = self._follow_passes(px, py, s)
         else:
             s = np.broadcast_to(np.asarray(s_guess_m, float), shape).ravel().copy()
         spl = self._spline
@@ -248,6 +295,12 @@ class Track:
         pairs = cKDTree(0.5 * (a + b)).query_ball_point(c, r=reach)
         gi = np.repeat(np.arange(len(c)), [len(p) for p in pairs])
         sj = np.fromiter((j for p in pairs for j in p), dtype=int, count=len(gi))
+        if self.crossovers:  # a chord of the other pass near a crossover crosses this normal too
+            mid = 0.5 * (a + b)
+            s_chord, _ = self.to_frenet(mid[:, 0], mid[:, 1], path=True)
+            gap = np.abs(s_chord[sj] - self.s_m[gi])
+            own = np.minimum(gap, self.length_m - gap) < reach
+            gi, sj = gi[own], sj[own]
         # c_i + t n_i = a_j + v (b_j - a_j): solve the 2×2 system for (t, v) per pair
         e = b[sj] - a[sj]
         r = a[sj] - c[gi]
@@ -263,14 +316,39 @@ class Track:
         d[first[0]] = t[hit][order][first[1]]
         missing = np.isnan(d)
         if missing.any():  # the curve misses some normals: fall back to orthogonal projection
-            s_p, d_p = self.to_frenet(a[:, 0], a[:, 1])
+            s_p, d_p = self.to_frenet(a[:, 0], a[:, 1], path=True)
             srt = np.argsort(s_p)
             s_p, d_p = s_p[srt], d_p[srt]
             s_ext = np.concatenate([s_p[-1:] - self.length_m, s_p, s_p[:1] + self.length_m])
             d[missing] = np.interp(self.s_m[missing], s_ext, np.concatenate([d_p[-1:], d_p, d_p[:1]]))
         return d
 
-    def _nearest_s(self, px, py) -> np.ndarray:
+    def _follow_passes(self, px, py, s) -> np.ndarray:
+        """s of consecutive points with those in a crossover's zone re-chosen by continuity."""
+        s = s.copy()
+        for c in self.crossovers:
+            zone = np.hypot(px - c.x_m, py - c.y_m) < c.radius_m
+            if not zone.any() or zone.all():
+                continue
+            idx = np.arange(len(s))
+            # index of the last point before each one that is outside the zone (cyclic)
+            last = np.maximum.accumulate(np.where(~zone, idx, -1))
+            first_out = np.flatnonzero(~zone)[-1]
+            last = np.where(last < 0, first_out, last)
+            amb = np.flatnonzero(zone)
+            s[amb] = self._nearest_s(px[amb], py[amb], s_near_m=s[last[amb]], window_m=2.5 * c.radius_m)
+        return s
+
+    def _nearest_s(self, px, py, s_near_m=None, window_m=None) -> np.ndarray:
+        """s of the nearest point of a dense sampling of c(s); only within s_near ± window when
+        given (the same pass as s_near)."""
+        if s_near_m is not None:
+            h = 0.25 * self.step_m
+            offsets = np.arange(-window_m, window_m + h, h)
+            cand = self.wrap(np.asarray(s_near_m, float)[:, None] + offsets[None, :])
+            pos = self._spline(cand)
+            dist = (pos[..., 0] - np.asarray(px)[:, None]) ** 2 + (pos[..., 1] - np.asarray(py)[:, None]) ** 2
+            return cand[np.arange(len(cand)), np.argmin(dist, axis=1)]
         tree = self.__dict__.get("_tree")
         if tree is None:
             s_dense = np.linspace(0.0, self.length_m, 4 * self.n_points, endpoint=False)
@@ -376,34 +454,96 @@ def _check_width_vs_curvature(s, kappa, w_left, w_right, length: float, where: s
             f"±{half[i]:.1f} m): the track folds over itself there")
 
 
-def _check_self_intersection(x, y, where: str) -> None:
-    """Reject a closed polyline whose non-adjacent segments cross (vectorized, chunked)."""
-    p = np.column_stack([x, y])
+def _min_separation(w_right, w_left) -> float:
+    """Two passes that cross must be at least this far apart along the line to be a crossover:
+    a loop shorter than 2π times the track's full width overlaps itself all the way round."""
+    return float(2 * np.pi * np.max(np.asarray(w_right) + np.asarray(w_left)))
+
+
+def _segment_crossings(p: np.ndarray):
+    """Crossing non-adjacent segments of the closed polyline p (N, 2): indices i < j of the
+    segments (p_i → p_{i+1}) and the crossing's fractions t, v along each."""
     q = np.roll(p, -1, axis=0)
     n = len(p)
+    seg = q - p
+    reach = float(np.max(np.hypot(seg[:, 0], seg[:, 1])))
+    pairs = cKDTree(0.5 * (p + q)).query_pairs(reach * (1 + 1e-9) + 1e-9, output_type="ndarray")
+    if len(pairs) == 0:
+        return (np.zeros(0, int),) * 2 + (np.zeros(0),) * 2
+    i, j = np.minimum(pairs[:, 0], pairs[:, 1]), np.maximum(pairs[:, 0], pairs[:, 1])
+    keep = (j - i > 1) & (j - i < n - 1)
+    i, j = i[keep], j[keep]
+    a, b, c, d = p[i], q[i], p[j], q[j]
+    o1, o2, o3, o4 = _orient(a, b, c), _orient(a, b, d), _orient(c, d, a), _orient(c, d, b)
+    p12, p34 = o1 * o2, o3 * o4
+    cross = ((p12 < 0) & (p34 <= 0)) | ((p12 <= 0) & (p34 < 0))  # touching counts, collinear not
+    i, j, a, c = i[cross], j[cross], a[cross], c[cross]
+    e, f = seg[i], seg[j]
+    det = e[:, 0] * f[:, 1] - e[:, 1] * f[:, 0]
+    r = c - a
+    t = (r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0]) / det
+    v = (r[:, 0] * e[:, 1] - r[:, 1] * e[:, 0]) / det
+    order = np.lexsort((j, i))
+    return i[order], j[order], np.clip(t[order], 0, 1), np.clip(v[order], 0, 1)
+
+
+def _along(u_a, u_b, total) -> np.ndarray:
+    gap = np.abs(np.asarray(u_b) - np.asarray(u_a))
+    return np.minimum(gap, total - gap)
+
+
+def _check_self_intersection(x, y, where: str, min_separation_m: float = np.inf) -> None:
+    """Reject a closed polyline that crosses itself where the two passes are close along the
+    line (a kink, a loop from bad data); crossings ``min_separation_m`` or more apart along the
+    line are crossovers, left to :func:`_crossovers` on the track grid."""
+    p = np.column_stack([x, y])
+    n = len(p)
+    seg = np.hypot(*(np.roll(p, -1, axis=0) - p).T)
+    u = np.concatenate([[0.0], np.cumsum(seg)])
+    total = u[-1]
     for i, j in sorted(cKDTree(p).query_pairs(1e-6)):
-        if 1 < j - i < n - 1:
+        if 1 < j - i < n - 1 and _along(u[i], u[j], total) < min_separation_m:
             raise InputError(f"{where}: reference line intersects itself: rows {i + 1} and {j + 1} are the same point")
-    idx = np.arange(n)
-    for start in range(0, n, 512):
-        i = idx[start:start + 512, None]
-        j = idx[None, :]
-        a, b = p[i[:, 0]][:, None, :], q[i[:, 0]][:, None, :]
-        c, d = p[None, :, :], q[None, :, :]
-        o1 = _orient(a, b, c)
-        o2 = _orient(a, b, d)
-        o3 = _orient(c, d, a)
-        o4 = _orient(c, d, b)
-        p12, p34 = o1 * o2, o3 * o4
-        cross = ((p12 < 0) & (p34 <= 0)) | ((p12 <= 0) & (p34 < 0))  # touching counts, collinear not
-        adjacent = (np.abs(i - j) <= 1) | (np.abs(i - j) >= n - 1)
-        hit = np.argwhere(cross & ~adjacent & (j > i))
-        if len(hit):
-            a_i, b_j = start + hit[0, 0], hit[0, 1]
+    i, j, t, v = _segment_crossings(p)
+    close = _along(u[i] + t * seg[i], u[j] + v * seg[j], total) < min_separation_m
+    if close.any():
+        a_i, b_j = i[close][0], j[close][0]
+        raise InputError(
+            f"{where}: reference line intersects itself: the segment after row {a_i + 1} "
+            f"crosses the segment after row {b_j + 1}"
+        )
+
+
+def _crossovers(x, y, s, length: float, w_left, w_right, where: str) -> tuple[Crossover, ...]:
+    """The grade-separated crossings of the grid's reference line; a crossing of two passes
+    close along the line, or at a grazing angle, is an :class:`InputError` naming both s."""
+    p = np.column_stack([x, y])
+    n = len(p)
+    step = length / n
+    i, j, t, v = _segment_crossings(p)
+    if len(i) == 0:
+        return ()
+    s_a, s_b = s[i] + t * step, s[j] + v * step
+    seg = np.roll(p, -1, axis=0) - p
+    e, f = seg[i], seg[j]
+    cos = np.abs(np.einsum("ij,ij->i", e, f)) / (np.hypot(*e.T) * np.hypot(*f.T))
+    angle = np.degrees(np.arccos(np.clip(cos, 0.0, 1.0)))
+    half = np.maximum(np.maximum(w_left[i], w_right[i]), np.maximum(w_left[j], w_right[j]))
+    radius = half / np.sin(np.radians(np.maximum(angle, 1e-3)) / 2) + step
+    apart = _along(s_a, s_b, length)
+    min_sep = np.maximum(_min_separation(w_right, w_left), 8 * radius)  # zones never meet
+    for k in range(len(i)):
+        if apart[k] < min_sep[k]:
             raise InputError(
-                f"{where}: reference line intersects itself: the segment after row {a_i + 1} "
-                f"crosses the segment after row {b_j + 1}"
-            )
+                f"{where}: reference line intersects itself at s = {s_a[k]:.1f} m and s = {s_b[k]:.1f} m, "
+                f"only {apart[k]:.1f} m apart along the line (a crossover needs {min_sep[k]:.0f} m)")
+        if angle[k] < CROSSOVER_MIN_ANGLE_DEG:
+            raise InputError(
+                f"{where}: reference line crosses itself at s = {s_a[k]:.1f} m and s = {s_b[k]:.1f} m "
+                f"at only {angle[k]:.0f}° (a crossover needs {CROSSOVER_MIN_ANGLE_DEG:.0f}°)")
+    return tuple(Crossover(s_a_m=float(s_a[k]), s_b_m=float(s_b[k]),
+                           x_m=float(p[i[k], 0] + t[k] * e[k, 0]), y_m=float(p[i[k], 1] + t[k] * e[k, 1]),
+                           angle_deg=float(angle[k]), radius_m=float(radius[k])) for k in range(len(i)))
 
 
 def _orient(a, b, c) -> np.ndarray:

@@ -159,12 +159,36 @@ def test_non_closed_line(tmp_path, good_rows):
 
 
 @pytest.mark.parametrize("n", [80, 81])  # through a shared vertex, and between vertices
-def test_self_intersecting_line(tmp_path, n):
+def test_figure_eight_is_a_crossover_not_an_error(tmp_path, n):
     phi = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    x, y = 100 * np.sin(phi), 50 * np.sin(2 * phi)  # a figure eight
+    x, y = 100 * np.sin(phi), 50 * np.sin(2 * phi)  # a figure eight: passes half a lap apart
     w = np.full(n, 3.0)
-    with pytest.raises(InputError, match="intersects itself"):
-        read_track_csv(write(tmp_path, csv_text(x, y, w, w)))
+    with pytest.warns(UserWarning, match=r"t\.csv: crossover at \(-?0\.0, -?0\.0\) m: s = .* passes s = .* at 90°"):
+        track = read_track_csv(write(tmp_path, csv_text(x, y, w, w)))
+    (c,) = track.crossovers
+    assert c.s_b_m - c.s_a_m == pytest.approx(track.length_m / 2, rel=0.01)
+
+
+@pytest.mark.parametrize("a_m, b_m", [(30.0, 20.0), (30.0, 25.0)])
+def test_small_loop_close_along_the_line_is_an_error(tmp_path, a_m, b_m):
+    # a limaçon's inner loop: the passes cross only ~30 m apart along the line (< 2π·6 m)
+    th = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    r = b_m + a_m * np.cos(th)
+    w = np.full(400, 3.0)
+    with pytest.raises(InputError, match=r"t\.csv: reference line intersects itself: the segment after row \d+ crosses"):
+        read_track_csv(write(tmp_path, csv_text(r * np.cos(th), r * np.sin(th), w, w)))
+
+
+def test_crossing_close_along_the_grid_names_both_s():
+    # the same loop on an exact grid (no raw rows): the error names both s
+    th = np.linspace(0, 2 * np.pi, 4000, endpoint=False)
+    r = 20.0 + 30.0 * np.cos(th)
+    x, y = r * np.cos(th), r * np.sin(th)
+    u = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x, append=x[0]), np.diff(y, append=y[0])))])
+    s = np.linspace(0.0, u[-1], 300, endpoint=False)  # a constant arc-length grid
+    gx, gy = np.interp(s, u, np.append(x, x[0])), np.interp(s, u, np.append(y, y[0]))
+    with pytest.raises(InputError, match=r"^loop: reference line intersects itself at s = [\d.]+ m and s = [\d.]+ m, only"):
+        Track.from_grid(gx, gy, np.full(300, 3.0), np.full(300, 3.0), length_m=float(u[-1]), name="loop")
 
 
 def test_bad_step():

@@ -1,8 +1,9 @@
 """Tracks that racebench generates itself, so ``bench run`` works on a machine with no data.
 
-Each is laid out as a sequence of straights and constant-radius arcs ("turtle" segments),
+Most are laid out as a sequence of straights and constant-radius arcs ("turtle" segments),
 closed exactly by spreading the small closure error along the lap, then smoothed like any other
-track. All are deterministic.
+track; ``figure-eight`` is a lemniscate of Gerono whose two passes cross on a bridge (a
+grade-separated crossover, like Suzuka's). All are deterministic.
 """
 
 from __future__ import annotations
@@ -46,6 +47,28 @@ LAYOUTS: dict[str, dict] = {
 }
 
 
+CURVES: dict[str, dict] = {
+    "figure-eight": {
+        "description": "figure-eight (lemniscate of Gerono, 600 m × 150 m): the passes cross on a "
+                       "bridge at 53°; corners R 75 m",
+        "vehicle": "f1", "half_width_m": 6.0, "half_length_m": 300.0, "half_height_m": 75.0,
+    },
+}
+
+
+def gerono(half_length_m: float, half_height_m: float, step_m: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """Points of x = a·sin φ, y = b·sin 2φ (last point not repeated), about ``step_m`` apart.
+
+    It crosses itself at the origin (φ = 0 and π) at 2·atan(2b/a); the tightest radius is
+    4b²/a at the lobes' ends. Starts at φ = π/4 (on the way to the first lobe, so s = 0 is not
+    at the crossing), sampled so that no point lies on the crossing.
+    """
+    a, b = half_length_m, half_height_m
+    n = int(np.ceil(4.4 * a / step_m))
+    phi = np.pi / 4 + (np.arange(n) + 0.5) * (2 * np.pi / n)
+    return a * np.sin(phi), b * np.sin(2 * phi)
+
+
 def turtle(segments, step_m: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
     """Points along straights and arcs (last point not repeated), closed exactly."""
     x, y, th = 0.0, 0.0, 0.0
@@ -77,15 +100,23 @@ class BuiltinTracks:
     namespace = "builtin"
 
     def names(self) -> list[str]:
-        return list(LAYOUTS)
+        return list(LAYOUTS) + list(CURVES)
 
     def describe(self, name: str) -> str:
-        lay = LAYOUTS[name]
+        lay = LAYOUTS[name] if name in LAYOUTS else CURVES[name]
         return f"{lay['description']} (vehicle: {lay['vehicle']})"
 
     def load(self, name: str, step_m: float) -> Track:
+        if name in CURVES:
+            cur = CURVES[name]
+            x, y = gerono(cur["half_length_m"], cur["half_height_m"])
+            w = np.full(len(x), cur["half_width_m"])
+            track = Track.from_points(x, y, w, w, name=f"builtin:{name}", step_m=step_m, smoothing_m=20.0,
+                                      vehicle=cur["vehicle"], source=f"racebench builtin curve '{name}'")
+            track.meta["description"] = cur["description"]
+            return track
         if name not in LAYOUTS:
-            raise InputError(f"unknown builtin track '{name}' (known: {', '.join(LAYOUTS)})")
+            raise InputError(f"unknown builtin track '{name}' (known: {', '.join(self.names())})")
         lay = LAYOUTS[name]
         scale = 0.05 if lay["vehicle"] == "roboracer" else 0.5
         x, y = turtle(lay["segments"], step_m=scale)
