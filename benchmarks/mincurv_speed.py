@@ -4,13 +4,15 @@
         [--tracks Spielberg,Monza] [--step 2.0] [--plot docs/mincurv_spielberg.png --plot-track Spielberg]
 
 Per track (f1 vehicle, its 2.5 m optimization width, the ``mc`` initializer's defaults):
-- ``mc`` generation time through the plugin, cold (first solve of this N: builds the Clarabel
-  solver) and warm (again: the solver is reused, only its numbers change), IQP iterations,
-  time in Clarabel; the same QP through cvxpy (DPP, compiled once per N) for comparison;
+- ``mc`` generation time through the plugin, first call and again (no state is kept between
+  calls, so the two differ only by noise), IQP iterations, time in Clarabel; the same QP
+  through cvxpy (DPP, compiled once per N: cold compiles, warm reuses) for comparison;
 - QSS lap time on the MC line, on TUM's line and on the centre line;
 - quality vs TUM's published line, inside TUM's own limits (the smallest clearance that line
   keeps to the borders on our grid): Σκ² on the same grid, ∫κ²ds of each line from its own
-  points (grid-independent), RMSE of d(s) and RMS distance between the two lines.
+  points (grid-independent), RMSE of d(s) and RMS distance between the two lines; the same for
+  Heilmeier's frozen-derivative model (``linearization="frozen"``, TUM's model); ∫κ²ds after
+  the first QP and at the end (the IQP never lets it rise).
 Growth with N: a power law fitted to time(N) over the 21 tracks, and over one track resampled
 at several steps. ``--write`` replaces the block between the benchmark markers in the file.
 """
@@ -73,22 +75,24 @@ def track_row(reg, name: str, step: float, veh) -> dict:
     init, qss = reg.initializers["mc"], reg.solvers["qss"]
     mc._CACHE.clear()
     seed, t_cold = timed(init.generate, track, veh)
-    t_warm = min(timed(init.generate, track, veh)[1] for _ in range(3))  # best of 3: load noise
+    t_warm = min(timed(init.generate, track, veh)[1] for _ in range(2))  # best of 2: load noise
     res = mc.min_curvature(track, veh.optimization_width_m)  # same solve, for its statistics
     mc._CACHE.clear()
     _, t_cvx_cold = timed(mc.min_curvature, track, veh.optimization_width_m, backend="cvxpy")
     cvx, t_cvx_warm = timed(mc.min_curvature, track, veh.optimization_width_m, backend="cvxpy")
-    t_cvx_warm = min(t_cvx_warm, timed(mc.min_curvature, track, veh.optimization_width_m, backend="cvxpy")[1])
     lap = {k: qss.solve(Raceline(track, d), veh, {}).raceline.lap_time_s
            for k, d in (("mc", seed.d_m), ("tum", track.lines["tum-raceline"]), ("cl", np.zeros(track.n_points)))}
 
     # quality inside TUM's own limits
     d_tum = track.lines["tum-raceline"]
     clear = float(min(np.min(track.w_left_m - d_tum), np.min(track.w_right_m + d_tum)))
-    same = mc.min_curvature(track, 0.0, bounds_m=(-track.w_right_m + clear, track.w_left_m - clear))
+    limits = (-track.w_right_m + clear, track.w_left_m - clear)
+    same = mc.min_curvature(track, 0.0, bounds_m=limits)
+    frozen = mc.min_curvature(track, 0.0, bounds_m=limits, linearization="frozen")
     tum_kappa = mc.line_curvature(track, d_tum)
     tum_raw = read_numeric_csv(database_dir() / "racelines" / f"{name}.csv", n_cols=2)
     ours_xy = Raceline(track, same.d_m).xy
+    objectives = [h["objective"] for h in same.history]
     # TUM's line goes where ours may not: 1 − d·κ_ref < min_spacing_ratio (mincurv.frame_bounds)
     frame = bool(np.any(1.0 - d_tum * track.kappa_radpm < mc.DEFAULT_MIN_SPACING_RATIO))
     return {
@@ -100,7 +104,14 @@ def track_row(reg, name: str, step: float, veh) -> dict:
         "t_cvx_cold": t_cvx_cold, "t_cvx_warm": t_cvx_warm,
         "cvx_diff": float(np.max(np.abs(cvx.d_m - res.d_m))),
         "lap_mc": lap["mc"], "lap_tum": lap["tum"], "lap_cl": lap["cl"],
-        "clear": clear, "same_iters": same.iterations, "ks_ours": same.objective,
+        "clear": clear, "same_iters": same.iterations, "ks_ours": mc.curvature_cost(same.kappa_radpm),
+        "same_converged": same.converged, "obj_first": objectives[1], "obj_final": objectives[-1],
+        "monotone": all(b <= a for a, b in zip(objectives, objectives[1:])),
+        "ik_frozen": dense_kappa_sq(Raceline(track, frozen.d_m).xy),
+        "ks_frozen": mc.curvature_cost(frozen.kappa_radpm),
+        "rmse_frozen": float(np.sqrt(np.mean((frozen.d_m - d_tum) ** 2))),
+        "lap_same": qss.solve(Raceline(track, same.d_m), veh, {}).raceline.lap_time_s,
+        "lap_frozen": qss.solve(Raceline(track, frozen.d_m), veh, {}).raceline.lap_time_s,
         "ks_tum": mc.curvature_cost(tum_kappa), "ik_ours": dense_kappa_sq(ours_xy),
         "ik_tum": dense_kappa_sq(tum_raw), "rmse_d": float(np.sqrt(np.mean((same.d_m - d_tum) ** 2))),
         "rms_dist": rms_distance(ours_xy, tum_raw), "frame": frame, "kmax_ours": float(np.abs(same.kappa_radpm).max()),
@@ -114,7 +125,7 @@ def scaling(reg, name: str, steps, veh) -> list[dict]:
         track = base.resampled(step)
         mc._CACHE.clear()
         res, t_cold = timed(mc.min_curvature, track, veh.optimization_width_m)
-        t_warm = min(timed(mc.min_curvature, track, veh.optimization_width_m)[1] for _ in range(2))
+        t_warm = timed(mc.min_curvature, track, veh.optimization_width_m)[1]
         ipm = sum(h["qp_iterations"] for h in res.history)
         rows.append({"step": step, "n": track.n_points, "t_cold": t_cold, "t_warm": t_warm,
                      "iters": res.iterations, "qp_per_iter": res.timings_s["qp"] / res.iterations,
@@ -141,8 +152,8 @@ def render(rows, scale, scale_track, step, load_before, load_after) -> str:
         f"({'loaded: other jobs were running' if max(load_before, load_after) > 0.5 else 'idle'}). "
         f"Step {step} m, vehicle f1 (2.5 m optimization width), `mc` defaults.",
         "",
-        f"**`mc` generation time over {len(rows)} tracks:** cold mean {cold.mean():.3f} s, max "
-        f"{cold.max():.3f} s; warm (solver reused) mean {warm.mean():.3f} s, max {warm.max():.3f} s. "
+        f"**`mc` generation time over {len(rows)} tracks:** first call mean {cold.mean():.3f} s, max "
+        f"{cold.max():.3f} s; again (best of 2) mean {warm.mean():.3f} s, max {warm.max():.3f} s. "
         f"IQP iterations mean {np.mean([r['iters'] for r in rows]):.1f}, max {max(r['iters'] for r in rows)}, "
         f"all converged: {all(r['converged'] for r in rows)}. Same QPs through cvxpy: cold (compiles the "
         f"DPP problem for this N) mean {cvx_c.mean():.3f} s ({cvx_c.mean() / cold.mean():.1f}× the direct "
@@ -156,8 +167,8 @@ def render(rows, scale, scale_track, step, load_before, load_after) -> str:
         f"N^{fit_exponent([r['n'] for r in scale], [r['t_per_ipm'] for r in scale]):.2f}, total ∝ "
         f"N^{fit_exponent([r['n'] for r in scale], [r['t_warm'] for r in scale]):.2f}.",
         "",
-        "cold: first solve of this N (builds the Clarabel solver); warm: the same again, solver reused "
-        "(best of 3; cvxpy: of 2). "
+        "cold: first call for this N; warm: the same again (best of 2; Clarabel keeps nothing between "
+        "calls, so the two differ by noise; cvxpy: compiled problem reused, 1 call). "
         "QP s: mean Clarabel time per QP; ipm: Clarabel iterations per QP. Laps: QSS (f1) on the MC line, "
         "on TUM's line and on the centre line.",
         "",
@@ -180,28 +191,42 @@ def render(rows, scale, scale_track, step, load_before, load_after) -> str:
                    f"{r['qp_per_iter']:.4f} | {r['ipm_per_qp']:.0f} | {r['t_per_ipm']:.2e} |")
     better = sum(r["ks_ours"] <= r["ks_tum"] for r in rows)
     better_i = sum(r["ik_ours"] <= r["ik_tum"] for r in rows)
+    better_f = sum(r["ik_ours"] <= r["ik_frozen"] * (1 + 1e-9) for r in rows)
     regular = [r for r in rows if not r["frame"]]
     out += [
         "",
         "Quality inside TUM's own limits (clearance c = the smallest distance TUM's line keeps to a "
-        "border on our grid; negative: it leaves our track somewhere). Σκ²: on the track grid, both "
+        "border on our grid; negative: it leaves our track somewhere). Ours: the default objective "
+        "(∫κ²ds, exact linearization); frozen: Heilmeier's model (TUM's). Σκ²: on the track grid, all "
         "lines' curvature from the same chord-length spline. ∫κ²ds: each line from its own points "
-        "(ours: our grid points, TUM: its CSV), independent of the grid. † TUM's line goes where ours "
+        "(ours: our grid points, TUM: its CSV), independent of the grid. 1st QP / final: our objective "
+        "(∫κ²ds by Simpson's rule) after the first QP and at the end. † TUM's line goes where ours "
         "may not: closer to the reference line's centre of curvature than 1 − d·κ_ref = 0.5 "
-        "(`min_spacing_ratio`, see Formulation), so ours has less room there than TUM's.",
+        "(`min_spacing_ratio`, see Formulation), so ours has less room there than TUM's. "
+        "Laps: QSS (f1) on each line.",
         "",
-        f"Σκ² ours ≤ TUM's on {better}/{len(rows)} tracks; ∫κ²ds ours ≤ TUM's on {better_i}/{len(rows)}; "
-        f"RMSE of d: mean {np.mean([r['rmse_d'] for r in rows]):.2f} m, median "
-        f"{np.median([r['rmse_d'] for r in rows]):.2f} m; on the {len(regular)} tracks without †: mean "
-        f"{np.mean([r['rmse_d'] for r in regular]):.2f} m.",
+        f"∫κ²ds ours ≤ TUM's on {better_i}/{len(rows)} tracks, ≤ frozen's on {better_f}/{len(rows)}; "
+        f"Σκ² (grid) ours ≤ TUM's on {better}/{len(rows)}; "
+        f"IQP converged on {sum(r['same_converged'] for r in rows)}/{len(rows)}, cost never rose on "
+        f"{sum(r['monotone'] for r in rows)}/{len(rows)}, final ≤ 1st QP on "
+        f"{sum(r['obj_final'] <= r['obj_first'] for r in rows)}/{len(rows)}; "
+        f"RMSE of d vs TUM: ours mean {np.mean([r['rmse_d'] for r in rows]):.2f} m (median "
+        f"{np.median([r['rmse_d'] for r in rows]):.2f} m), frozen mean "
+        f"{np.mean([r['rmse_frozen'] for r in rows]):.2f} m; on the {len(regular)} tracks without †: ours "
+        f"{np.mean([r['rmse_d'] for r in regular]):.2f} m, frozen {np.mean([r['rmse_frozen'] for r in regular]):.2f} m. "
+        f"QSS lap ours − frozen: mean {np.mean([r['lap_same'] - r['lap_frozen'] for r in rows]):+.2f} s, "
+        f"ours − TUM: mean {np.mean([r['lap_same'] - r['lap_tum'] for r in rows]):+.2f} s.",
         "",
-        "| track | c m | IQP it | Σκ² ours | Σκ² TUM | ∫κ²ds ours | ∫κ²ds TUM | RMSE d m | RMS dist m |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| track | c m | IQP it | 1st QP | final | ∫κ²ds ours | frozen | TUM | Σκ² ours | frozen | TUM "
+        "| RMSE d m | frozen | RMS dist m | lap ours s | frozen | TUM |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
-        out.append(f"| {r['track']}{' †' if r['frame'] else ''} | {r['clear']:.2f} | {r['same_iters']} | "
-                   f"{r['ks_ours']:.4f} | {r['ks_tum']:.4f} | {r['ik_ours']:.4f} | {r['ik_tum']:.4f} | "
-                   f"{r['rmse_d']:.2f} | {r['rms_dist']:.2f} |")
+        out.append(f"| {r['track']}{' †' if r['frame'] else ''} | {r['clear']:.2f} | {r['same_iters']}"
+                   f"{'' if r['same_converged'] else '*'} | {r['obj_first']:.4f} | {r['obj_final']:.4f} | {r['ik_ours']:.4f} | "
+                   f"{r['ik_frozen']:.4f} | {r['ik_tum']:.4f} | {r['ks_ours']:.4f} | {r['ks_frozen']:.4f} | "
+                   f"{r['ks_tum']:.4f} | {r['rmse_d']:.2f} | {r['rmse_frozen']:.2f} | {r['rms_dist']:.2f} | "
+                   f"{r['lap_same']:.2f} | {r['lap_frozen']:.2f} | {r['lap_tum']:.2f} |")
     return "\n".join(out)
 
 
@@ -210,7 +235,7 @@ def main() -> None:
     ap.add_argument("--step", type=float, default=2.0)
     ap.add_argument("--tracks", default="", help="comma-separated TUM names (default: all)")
     ap.add_argument("--scale-track", default="Spa")
-    ap.add_argument("--scale-steps", default="4,2,1,0.5")
+    ap.add_argument("--scale-steps", default="4,2,1")
     ap.add_argument("--write", type=Path, help="replace the benchmark block in this markdown file")
     ap.add_argument("--plot", type=Path, help="PNG of --plot-track with the MC and TUM lines")
     ap.add_argument("--plot-track", default="Spielberg")

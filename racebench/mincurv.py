@@ -1,4 +1,4 @@
-"""Minimum-curvature raceline (Heilmeier et al. 2020) as a sparse QP, solved with Clarabel.
+"""Minimum-curvature raceline (after Heilmeier et al. 2020) as a sparse QP, solved with Clarabel.
 
 The variables are lateral offsets α_i (m) of the track's grid points along the track's normals
 n_i, so the line's points are P_i = c_i + α_i·n_i and its offset d(s) on the track grid is α.
@@ -8,24 +8,32 @@ Per coordinate, its second derivatives M at the knots solve the cyclic tridiagon
     T M = D P,   T = tridiag(h_{i−1}/6, (h_{i−1} + h_i)/3, h_i/6),
                  D = tridiag(1/h_{i−1}, −1/h_{i−1} − 1/h_i, 1/h_i)    (both with periodic corners)
 
-and the curvature at knot i is κ_i = (x'_i·M^y_i − y'_i·M^x_i) / |p'_i|³. The linearization
-freezes the knots h and the first derivatives p' at the current line, so κ = q_x∘M^x + q_y∘M^y
-is linear in M, and M is linear in α. Instead of inverting T (a dense N×N matrix), the QP keeps
-M^x, M^y as variables and T M − D N α = D c as sparse equality constraints:
+and the curvature at knot i is κ_i = (x'_i·M^y_i − y'_i·M^x_i) / |p'_i|³, with p'_i = (P_{i+1} −
+P_i)/h_i − h_i(2M_i + M_{i+1})/6; halfway along segment i it is the same with p' = (P_{i+1} −
+P_i)/h_i − h_i(M_{i+1} − M_i)/24 and p'' = (M_i + M_{i+1})/2. The objective is ∫κ²ds by
+Simpson's rule on each segment (knots and midpoints; ``weighted=False``: the same per unit
+segment, i.e. Σκ² over the grid points), a property of the line's own geometry.
 
-    min  Σ w_i κ_i²   over z = (α, M^x, M^y)   (w_i = 1, or the segment length if weighted)
-    s.t. T M^x − D diag(n_x) α = D c_x,   T M^y − D diag(n_y) α = D c_y,   lb ≤ α ≤ ub
+Each QP linearizes it at the current line (:func:`curvature_jacobian`): the spline equations
+g = T(h) M − D(h) P = 0 become T₀ M + G α = T₀ M₀ + G α₀ with G = ∂g/∂α through P and h, and κ
+at knots and midpoints becomes affine in (α, M) through M, p' and h. Instead of inverting T (a
+dense N×N matrix) the QP keeps M^x, M^y as variables and the spline equations as sparse rows:
+
+    min  Σ w (e + J z)²   over z = (α, M^x, M^y)
+    s.t. T₀ M^x + G^x α = r^x,   T₀ M^y + G^y α = r^y,   lb ≤ α ≤ ub
 
 with lb = −w_right + w_veh/2 + margin and ub = w_left − w_veh/2 − margin, tightened where the
-reference line bends sharply so that 1 − α·κ_ref ≥ ρ (:func:`frame_bounds`). The KKT matrix is
-banded apart from the periodic corners, so one interior-point iteration costs O(N).
+reference line bends sharply so that 1 − α·κ_ref ≥ ρ (:func:`frame_bounds`). Each row of J and
+G touches three neighbouring points, so the KKT matrix is banded apart from the periodic corners
+and one interior-point iteration costs O(N). Heilmeier's model (``linearization="frozen"``)
+freezes h and p' instead (κ = q·M, q = (−y', x')/|p'|³): it ignores how the line's length
+changes with the offset and so takes a ring's line to its inner border.
 
-The iterative variant (IQP) re-linearizes at the new line (new chord knots and first
-derivatives) until the largest change of the line's curvature between two iterations falls
-below a tolerance, or an iteration cap is reached. The problem's sparsity pattern depends only
-on N, so one Clarabel solver per N is kept and only its numbers are updated: between IQP
-iterations and between tracks with the same number of points. A cvxpy formulation of the same
-QP (parameters, DPP: compiled once per N) is available as ``backend="cvxpy"``.
+The IQP re-linearizes at the new line until the largest change of the line's curvature between
+two iterations falls below a tolerance. After every QP it measures the new line's true cost and
+halves the step until that does not rise, so the cost never increases. No solver state is kept
+between QPs or calls: the same inputs give bit-identical results whatever ran before. A cvxpy
+formulation of the same QP (parameters, DPP: compiled once per N) is ``backend="cvxpy"``.
 """
 
 from __future__ import annotations
@@ -96,7 +104,8 @@ class MinCurvResult:
     kappa_radpm: np.ndarray
     """Curvature of the line (closed chord-length spline through its points)."""
     objective: float
-    """Σ w_i κ_i² of the final line (rad²/m² or rad²/m when weighted)."""
+    """:func:`line_cost` of the final line: ∫κ²ds (rad²/m) when weighted, else Σκ² (rad²/m²),
+    measured from the line's own points."""
     iterations: int
     """Outer (IQP) iterations, i.e. QPs solved."""
     converged: bool
@@ -628,10 +637,10 @@ def min_curvature(
          "lin_error_radpm": float("nan"), "qp_s": 0.0, "qp_iterations": 0, "step": 0.0}
     ]
     converged, status, k = False, "", 0
-    model = linearization
+    exact = linearization == "exact"
     for k in range(1, int(max_iterations) + 1):
         t0 = time.perf_counter()
-        qd = _qp_data(track, lin, alpha, lb, ub, weighted, exact=model == "exact")
+        qd = _qp_data(track, lin, alpha, lb, ub, weighted, exact=exact)
         timings["linearize"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         a_qp, mx, my, status, qp_iters = qp.solve(qd)
@@ -646,7 +655,7 @@ def min_curvature(
         j, e = qd.blocks[0]
         kappa_pred = e + sum(j[key] * v for key, v in zip(
             _J_KEYS, (a_qp, np.roll(a_qp, -1), mx, np.roll(mx, -1), my, np.roll(my, -1))))
-        kappa_pred = kappa_pred / np.sqrt(simpson_weights(lin.h_m, weighted)[0] if model == "exact"
+        kappa_pred = kappa_pred / np.sqrt(simpson_weights(lin.h_m, weighted)[0] if exact
                                           else (_weights(lin.h_m) if weighted else 1.0))
         step, a_new = 1.0, a_qp
         lin_new, cost_new = _true_cost(track, a_new, weighted)
@@ -665,7 +674,7 @@ def min_curvature(
             "iter": k, "objective": cost_new if accepted else cost,
             "dkappa_max_radpm": dkappa_step if accepted else dkappa,
             "lin_error_radpm": lin_error, "qp_s": dt, "qp_iterations": qp_iters,
-            "step": step if accepted else 0.0, "exact": float(model == "exact"),
+            "step": step if accepted else 0.0,
         })
         if accepted:
             alpha, lin, cost = a_new, lin_new, cost_new
