@@ -676,12 +676,11 @@ def min_curvature(
             "lin_error_radpm": lin_error, "qp_s": dt, "qp_iterations": qp_iters,
             "step": step if accepted else 0.0,
         })
-        if accepted:
-            alpha, lin, cost = a_new, lin_new, cost_new
         if not accepted:
-            # no step along the QP's direction lowers Σκ²: the line is (numerically) stationary
+            # no step along the QP's direction lowers the cost: the line is (numerically) stationary
             converged = dkappa < tol_radpm or np.max(np.abs(a_qp - alpha)) < 1e-6
             break
+        alpha, lin, cost = a_new, lin_new, cost_new
         if dkappa_step < tol_radpm:
             converged = True
             break

@@ -8,6 +8,13 @@ evaluations of it, so Cartesian → Frenet → Cartesian round trips are exact t
 
 Sign conventions: the normal n(s) = (−sin θ, cos θ) points left; a lateral offset d > 0 is to the
 left; ``w_left_m`` and ``w_right_m`` are positive distances to the left and right borders.
+
+Rejected as input (:class:`InputError`, naming the file or track and the row or s): a line that
+crosses itself where the two passes are close along it (a kink, a loop), and a track whose inner
+border lies clearly beyond the reference line's centre of curvature. A crossing of passes far
+apart along the line is a grade-separated crossover (a figure-eight, Suzuka): accepted with a
+:class:`CrossoverNotice` and listed in :attr:`Track.crossovers`; the Frenet conversions keep a
+point on its own pass there (``s_guess_m``, ``path=True``).
 """
 
 from __future__ import annotations
