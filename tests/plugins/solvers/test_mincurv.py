@@ -105,3 +105,23 @@ def test_tum_track_mc_line_is_faster_than_the_centerline(registry, f1, name):
     assert res.status == "ok" and res.metrics["iqp_converged"] == 1.0
     cl = registry.solvers["qss"].solve(seed, f1, {}).raceline
     assert res.raceline.lap_time_s < 0.95 * cl.lap_time_s
+
+
+def test_same_run_gives_bit_identical_results_alone_after_other_runs_and_in_reverse_order(registry, f1):
+    # the issue: lap 103.12166474591274 s after a resume, 103.12166462239725 s in a clean run
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+
+    solver = registry.solvers["mincurv"]
+    tracks = [BuiltinTracks().load(name, 4.0) for name in ("hairpin", "chicane")]
+    tracks.append(tracks[1].resampled(tracks[1].length_m / tracks[0].n_points))  # same N as hairpin
+
+    def run(track):
+        res = solver.solve(Raceline(track, np.zeros(track.n_points)), f1, {})
+        return res.raceline.lap_time_s, res.raceline.d_m, res.metrics
+
+    forward = [run(t) for t in tracks]
+    backward = [run(t) for t in reversed(tracks)][::-1]
+    alone = run(tracks[2])
+    for one, two in zip(forward, backward):
+        assert one[0] == two[0] and np.array_equal(one[1], two[1]) and one[2] == two[2]
+    assert alone[0] == forward[2][0] and np.array_equal(alone[1], forward[2][1])
