@@ -338,10 +338,10 @@ class Track:
             if not zone.any() or zone.all():
                 continue
             idx = np.arange(len(s))
-            # index of the last point before each one that is outside the zone (cyclic)
+            # the last point outside the zone before each one; before the first such point, the
+            # first one after (a path that starts inside the zone)
             last = np.maximum.accumulate(np.where(~zone, idx, -1))
-            first_out = np.flatnonzero(~zone)[-1]
-            last = np.where(last < 0, first_out, last)
+            last = np.where(last < 0, np.flatnonzero(~zone)[0], last)
             amb = np.flatnonzero(zone)
             s[amb] = self._nearest_s(px[amb], py[amb], s_near_m=s[last[amb]], window_m=2.5 * c.radius_m)
         return s

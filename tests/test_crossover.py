@@ -96,3 +96,11 @@ def test_mintime_across_the_crossover(f1):
     lap_qss = solve_qss(seed, veh).lap_time_s
     assert 0.9 * lap_qss < run.solution.lap_time_s < 1.3 * lap_qss
     assert np.all(np.abs(run.line.d_m) <= 6.0 - 0.5 * veh.optimization_width_m + 1e-3)
+
+
+def test_a_path_that_starts_inside_the_crossover_zone(eight):
+    c = eight.crossovers[0]
+    s = c.s_b_m + np.linspace(-2.0, 60.0, 200)  # starts next to the crossing point
+    x, y = eight.to_cartesian(s, np.full(len(s), -3.0))
+    s2, d2 = eight.to_frenet(x, y, path=True)
+    assert circular_gap(s2, s, eight.length_m).max() < 1e-6 and np.allclose(d2, -3.0)
