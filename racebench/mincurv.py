@@ -276,8 +276,9 @@ def _qp_data(track: Track, lin: Linearization, alpha: np.ndarray, lb, ub, weight
              exact: bool = True) -> _QpData:
     """The QP linearized at the line ``alpha`` (whose spline is ``lin``).
 
-    ``exact``: the full first-order model of the knots' curvature in (α, M): the chord knots
-    h(α) and the first derivatives p'(α, M) move with the line (:func:`curvature_jacobian`).
+    ``exact``: the full first-order model of the curvature at the knots and segment midpoints in
+    (α, M): the chord knots h(α) and the first derivatives p'(α, M) move with the line
+    (:func:`curvature_jacobian`).
     Otherwise Heilmeier's: h and p' frozen, κ = q_x·M^x + q_y·M^y.
     """
     h = lin.h_m
