@@ -37,7 +37,10 @@ class MinCurvSolver:
         t_qss = time.perf_counter() - t0
         message = "" if res.converged else (
             f"IQP stopped at the cap of {res.iterations} iterations with a curvature change of "
-            f"{res.history[-1]['dkappa_max_radpm']:.2e} rad/m (tol {opts.tol_radpm:.0e})")
+            f"{res.history[-1]['dkappa_max_radpm']:.2e} rad/m (tol {opts.tol_radpm:.0e})"
+            if res.stop_reason == "iteration cap" else
+            f"IQP stopped after {res.iterations} iterations: {res.stop_reason} (curvature change "
+            f"{res.history[-1]['dkappa_max_radpm']:.2e} rad/m, tol {opts.tol_radpm:.0e})")
         return SolverResult(
             raceline=line, solver_status=res.solver_status, message=message,
             iterations=res.iterations,

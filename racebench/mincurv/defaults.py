@@ -1,0 +1,19 @@
+"""Default settings of the minimum-curvature solve."""
+
+from __future__ import annotations
+
+
+BACKENDS = ("clarabel", "cvxpy")
+DEFAULT_MAX_ITERATIONS = 20
+DEFAULT_TOL_RADPM = 1e-3
+DEFAULT_QP_MAX_ITER = 200  # Clarabel's own default
+DEFAULT_WEIGHTED = True
+"""Minimize ∫κ²ds (each point's κ² weighted by the line's own segment lengths), a property of
+the line alone. Unweighted, Σκ² counts the track's grid points: moving the line outwards in a
+corner spreads the same curvature over fewer points per metre, which the exact model exploits
+(Spielberg: ∫κ²ds 0.251 against 0.243, lap 0.9 s slower; docs/mincurv.md)."""
+DEFAULT_MIN_SPACING_RATIO = 0.5
+"""1 − α·κ_ref ≥ this: without it the IQP oscillates or diverges on TUM tracks whose reference
+line bends tighter than the half-width (Norisring: see docs/mincurv.md)."""
+_OK_STATUSES = {"Solved", "AlmostSolved"}
+_CVXPY_STATUS = {"optimal": "Solved", "optimal_inaccurate": "AlmostSolved"}

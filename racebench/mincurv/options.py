@@ -1,0 +1,56 @@
+"""The options of the minimum-curvature line (``-o mincurv.<key>=<value>``) and their typed form."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+from racebench.track import Track
+from racebench.options import Option
+from racebench.mincurv.defaults import (
+    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM,
+    DEFAULT_WEIGHTED,
+)
+from racebench.mincurv.solve import MinCurvResult, min_curvature
+
+OPTIONS: tuple[Option, ...] = (
+    Option("width_m", float, None, "vehicle width the line keeps from the borders [m] (default: the vehicle's optimization_width_m)", low=0),
+    Option("margin_m", float, 0.0, "extra distance from each border [m]", low=0),
+    Option("weighted", bool, DEFAULT_WEIGHTED, "true: minimize ∫κ²ds (a property of the line); false: Σκ² over the grid points"),
+    Option("iterations", int, DEFAULT_MAX_ITERATIONS, "IQP iteration cap", low=1),
+    Option("tol_radpm", float, DEFAULT_TOL_RADPM, "stop when the largest curvature change between IQP iterations is below [rad/m]", low=0, low_open=True),
+    Option("backend", str, "clarabel", "clarabel: Clarabel's API directly; cvxpy: the same QP through cvxpy", choices=BACKENDS),
+    Option("qp_max_iter", int, DEFAULT_QP_MAX_ITER, "Clarabel's iteration limit per QP", low=1),
+    Option("min_spacing_ratio", float, DEFAULT_MIN_SPACING_RATIO, "the line keeps 1 − d·κ_ref ≥ this (see frame_bounds)", low=0, high=1, high_open=True),
+)
+"""The options of the minimum-curvature line (``-o mincurv.<key>=<value>``)."""
+
+
+@dataclass(frozen=True)
+class MinCurvOptions:
+    """Typed settings of :func:`min_curvature`; ``width_m`` None means the vehicle's width."""
+
+    width_m: float | None = None
+    margin_m: float = 0.0
+    weighted: bool = DEFAULT_WEIGHTED
+    iterations: int = DEFAULT_MAX_ITERATIONS
+    tol_radpm: float = DEFAULT_TOL_RADPM
+    backend: str = "clarabel"
+    qp_max_iter: int = DEFAULT_QP_MAX_ITER
+    min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO
+
+    def solve(self, track: Track, vehicle_width_m: float) -> MinCurvResult:
+        width = vehicle_width_m if self.width_m is None else self.width_m
+        return min_curvature(track, width, margin_m=self.margin_m, weighted=self.weighted,
+                             max_iterations=self.iterations, tol_radpm=self.tol_radpm,
+                             backend=self.backend, qp_max_iter=self.qp_max_iter,
+                             min_spacing_ratio=self.min_spacing_ratio)
+
+    def metrics(self, res: MinCurvResult) -> dict[str, float]:
+        """Scalars of a result for a results row."""
+        last = res.history[-1]
+        return {
+            "kappa_sq_sum": res.objective, "kappa_abs_max_radpm": float(abs(res.kappa_radpm).max()),
+            "iqp_converged": float(res.converged), "dkappa_max_radpm": last["dkappa_max_radpm"],
+            "qp_iterations_total": float(sum(h["qp_iterations"] for h in res.history)),
+        }

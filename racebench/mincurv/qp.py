@@ -1,0 +1,345 @@
+"""One linearized minimum-curvature QP: its data, the curvature Jacobian, Clarabel and cvxpy backends."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from racebench.errors import RacebenchError
+from racebench.track import Track
+from racebench.mincurv.defaults import _CVXPY_STATUS
+from racebench.mincurv.geometry import Linearization, _midpoint_derivatives, _weights, simpson_weights
+
+class QpFailure(RacebenchError):
+    """Clarabel did not solve a minimum-curvature QP; ``status`` is Clarabel's own status."""
+
+    def __init__(self, message: str, status: str):
+        super().__init__(message)
+        self.status = status
+
+
+# ---------------------------------------------------------------------- QP data
+LINEARIZATIONS = ("exact", "frozen")
+
+
+@dataclass(frozen=True)
+class _QpData:
+    """The numbers of one linearized QP, as per-point vectors (length N).
+
+    Equality rows i (per coordinate c): T_i·(M^c_{i−1}, M^c_i, M^c_{i+1}) + G^c_i·(α_{i−1}, α_i,
+    α_{i+1}) = r^c_i. Objective: over the blocks, Σ (e_i + j_a0·α_i + j_a1·α_{i+1} + j_x0·M^x_i
+    + j_x1·M^x_{i+1} + j_y0·M^y_i + j_y1·M^y_{i+1})², i.e. Σ w·(a linearized κ)².
+    """
+
+    t_lo: np.ndarray  # T's band: coefficients of M_{i-1}, M_i, M_{i+1} in row i
+    t_di: np.ndarray
+    t_up: np.ndarray
+    gx: tuple[np.ndarray, np.ndarray, np.ndarray]  # coefficients of α_{i-1}, α_i, α_{i+1}
+    gy: tuple[np.ndarray, np.ndarray, np.ndarray]
+    rx: np.ndarray
+    ry: np.ndarray
+    blocks: list[tuple[dict[str, np.ndarray], np.ndarray]]
+    """Residual blocks (J, e), J's coefficients "a0", "a1", "x0", "x1", "y0", "y1" as above,
+    already scaled by √weight: the knots, then the segment midpoints."""
+    q_alpha: np.ndarray
+    """A linear term in α: Σκ²·∂w/∂α, the first-order change of the weights (``weighted``)."""
+    lb: np.ndarray
+    ub: np.ndarray
+
+
+def _qp_data(track: Track, lin: Linearization, alpha: np.ndarray, lb, ub, weighted: bool,
+             exact: bool = True) -> _QpData:
+    """The QP linearized at the line ``alpha`` (whose spline is ``lin``).
+
+    ``exact``: the full first-order model of the curvature at the knots and segment midpoints in
+    (α, M): the chord knots h(α) and the first derivatives p'(α, M) move with the line
+    (:func:`curvature_jacobian`).
+    Otherwise Heilmeier's: h and p' frozen, κ = q_x·M^x + q_y·M^y.
+    """
+    h = lin.h_m
+    h_prev = np.roll(h, 1)
+    nrm = track.normal
+    zero = np.zeros_like(h)
+    if exact:
+        g, r, raw = curvature_jacobian(lin, nrm, alpha)
+        blocks = [({k: np.sqrt(w) * v for k, v in jac.items()}, np.sqrt(w) * e)
+                  for (jac, e), w in zip(raw, simpson_weights(h, weighted))]
+        q_alpha = _weight_gradient(lin, nrm) if weighted else zero
+    else:
+        sw = np.sqrt(_weights(h)) if weighted else np.ones_like(h)
+        gp, ge = 1.0 / h_prev, 1.0 / h
+        g = tuple(np.stack([-gp * np.roll(nrm[:, c], 1), (gp + ge) * nrm[:, c],
+                            -ge * np.roll(nrm[:, c], -1)]) for c in (0, 1))
+        c_xy = np.column_stack([track.x_m, track.y_m])
+        r = [gp * (np.roll(c_xy[:, c], 1) - c_xy[:, c]) + ge * (np.roll(c_xy[:, c], -1) - c_xy[:, c])
+             for c in (0, 1)]
+        blocks = [({"a0": zero, "a1": zero, "x0": sw * lin.qx, "x1": zero, "y0": sw * lin.qy,
+                    "y1": zero}, zero)]
+        q_alpha = zero
+    return _QpData(t_lo=h_prev / 6.0, t_di=(h_prev + h) / 3.0, t_up=h / 6.0, gx=tuple(g[0]),
+                   gy=tuple(g[1]), rx=r[0], ry=r[1], blocks=blocks, q_alpha=q_alpha,
+                   lb=lb, ub=ub)
+
+
+def _weight_gradient(lin: Linearization, normal: np.ndarray) -> np.ndarray:
+    """∂/∂α of Σ w_k κ_k² + Σ w_m κ_m² through the Simpson weights (h moves with α), κ fixed."""
+    h, p = lin.h_m, lin.p_m
+    u = (np.roll(p, -1, axis=0) - p) / h[:, None]
+    h_a = -np.einsum("ij,ij->i", u, normal)
+    h_b = np.einsum("ij,ij->i", u, np.roll(normal, -1, axis=0))
+    k2, km2 = lin.kappa_radpm**2, lin.kappa_mid_radpm**2
+    c = (k2 + np.roll(k2, -1)) / 6.0 + 4.0 * km2 / 6.0  # ∂(cost)/∂h_j
+    return c * h_a + np.roll(c * h_b, 1)
+
+
+def curvature_jacobian(lin: Linearization, normal: np.ndarray, alpha: np.ndarray):
+    """First-order model of the knots' curvature of the chord-length spline, moved along normals.
+
+    The spline's M solve g(α, M) = T(h) M − D(h) P = 0 with P = c + α·n and h_i = |P_{i+1} − P_i|;
+    its first derivatives are p'_i = (P_{i+1} − P_i)/h_i − h_i (2M_i + M_{i+1})/6 and
+    κ_i = p'_i × M_i / |p'_i|³. Linearized at (α₀, M₀): the equality rows T₀ M + G α = T₀ M₀ + G α₀
+    with G = ∂g/∂α (h moves with α), and κ ≈ e + J·(α, M) with J = ∂κ/∂(α, M) through M, p' and h.
+    The same for the curvature halfway along each segment. Returns (G as (2, 3, N) bands per
+    coordinate, the right-hand sides (2, N), [(J's six coefficient vectors, e) at the knots,
+    the same at the midpoints]).
+    """
+    p, m, d1, h = lin.p_m, lin.m_1pm, lin.d1, lin.h_m
+    h_prev = np.roll(h, 1)
+    p_nxt, p_prv = np.roll(p, -1, axis=0), np.roll(p, 1, axis=0)
+    m_nxt, m_prv = np.roll(m, -1, axis=0), np.roll(m, 1, axis=0)
+    n_nxt, n_prv = np.roll(normal, -1, axis=0), np.roll(normal, 1, axis=0)
+    chord = p_nxt - p
+    u = chord / h[:, None]
+    h_a = -np.einsum("ij,ij->i", u, normal)  # ∂h_i/∂α_i
+    h_b = np.einsum("ij,ij->i", u, n_nxt)  # ∂h_i/∂α_{i+1}
+    h_a_prev, h_b_prev = np.roll(h_a, 1), np.roll(h_b, 1)
+    a = m_prv / 6.0 + m / 3.0 + (p_prv - p) / h_prev[:, None] ** 2  # ∂g_i/∂h_{i−1}
+    b = m / 3.0 + m_nxt / 6.0 + chord / h[:, None] ** 2  # ∂g_i/∂h_i
+    gp, ge = 1.0 / h_prev, 1.0 / h
+    g = np.empty((2, 3, len(h)))
+    for c in (0, 1):
+        g[c, 0] = a[:, c] * h_a_prev - gp * n_prv[:, c]
+        g[c, 1] = a[:, c] * h_b_prev + b[:, c] * h_a + (gp + ge) * normal[:, c]
+        g[c, 2] = b[:, c] * h_b - ge * n_nxt[:, c]
+    # right-hand side T₀M₀ + Gα₀ = D₀P₀ + Gα₀
+    dp = gp[:, None] * (p_prv - p) + ge[:, None] * chord
+    al_prv, al_nxt = np.roll(alpha, 1), np.roll(alpha, -1)
+    r = np.stack([dp[:, c] + g[c, 0] * al_prv + g[c, 1] * alpha + g[c, 2] * al_nxt for c in (0, 1)])
+    speed = np.hypot(d1[:, 0], d1[:, 1])
+    kappa = lin.kappa_radpm
+    rx = m[:, 1] / speed**3 - 3.0 * kappa * d1[:, 0] / speed**2  # ∂κ/∂p'
+    ry = -m[:, 0] / speed**3 - 3.0 * kappa * d1[:, 1] / speed**2
+    v = -chord / h[:, None] ** 2 - (2.0 * m + m_nxt) / 6.0  # ∂p'/∂h_i
+    rv = rx * v[:, 0] + ry * v[:, 1]
+    jac = {
+        "a0": -(rx * normal[:, 0] + ry * normal[:, 1]) / h + rv * h_a,
+        "a1": (rx * n_nxt[:, 0] + ry * n_nxt[:, 1]) / h + rv * h_b,
+        "x0": lin.qx - rx * h / 3.0, "y0": lin.qy - ry * h / 3.0,
+        "x1": -rx * h / 6.0, "y1": -ry * h / 6.0,
+    }
+    # the middle of each segment: p' = chord/h − h (M_{i+1} − M_i)/24, p'' = (M_i + M_{i+1})/2
+    d1m, d2m = _midpoint_derivatives(p, m, h)
+    speed_m = np.hypot(d1m[:, 0], d1m[:, 1])
+    kappa_m = lin.kappa_mid_radpm
+    qmx, qmy = -d1m[:, 1] / speed_m**3, d1m[:, 0] / speed_m**3  # ∂κ/∂p''
+    rmx = d2m[:, 1] / speed_m**3 - 3.0 * kappa_m * d1m[:, 0] / speed_m**2  # ∂κ/∂p'
+    rmy = -d2m[:, 0] / speed_m**3 - 3.0 * kappa_m * d1m[:, 1] / speed_m**2
+    vm = -chord / h[:, None] ** 2 - (m_nxt - m) / 24.0  # ∂p'/∂h_i
+    rvm = rmx * vm[:, 0] + rmy * vm[:, 1]
+    jac_m = {
+        "a0": -(rmx * normal[:, 0] + rmy * normal[:, 1]) / h + rvm * h_a,
+        "a1": (rmx * n_nxt[:, 0] + rmy * n_nxt[:, 1]) / h + rvm * h_b,
+        "x0": 0.5 * qmx + rmx * h / 24.0, "x1": 0.5 * qmx - rmx * h / 24.0,
+        "y0": 0.5 * qmy + rmy * h / 24.0, "y1": 0.5 * qmy - rmy * h / 24.0,
+    }
+    z0 = (alpha, np.roll(alpha, -1), m[:, 0], m_nxt[:, 0], m[:, 1], m_nxt[:, 1])
+    e = kappa - sum(jac[k] * v for k, v in zip(_J_KEYS, z0))
+    e_m = kappa_m - sum(jac_m[k] * v for k, v in zip(_J_KEYS, z0))
+    return g, r, [(jac, e), (jac_m, e_m)]
+
+
+class _Assembler:
+    """A fixed CSC pattern from COO positions; duplicates are summed by ``data(values)``."""
+
+    def __init__(self, rows, cols, shape):
+        keys = np.asarray(cols, np.int64) * shape[0] + np.asarray(rows, np.int64)
+        uniq, self._inverse = np.unique(keys, return_inverse=True)
+        self._n = len(uniq)
+        r, c = uniq % shape[0], uniq // shape[0]
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(c, minlength=shape[1]))])
+        self.pattern = sp.csc_matrix((np.zeros(self._n), r, indptr), shape=shape)
+
+    def data(self, values) -> np.ndarray:
+        return np.bincount(self._inverse, weights=values, minlength=self._n)
+
+    def with_data(self, data: np.ndarray) -> sp.csc_matrix:
+        """The pattern with these (already summed) nonzeros."""
+        m = self.pattern.copy()
+        m.data = data
+        return m
+
+
+class _ClarabelQP:
+    """Clarabel's own API on sparse matrices; the pattern is built once per N, a solver per QP.
+
+    z = (α, M^x, M^y); min ½ zᵀPz + qᵀz with P = 2 JᵀJ (upper triangle), q = 2 Jᵀe;
+    A's rows: x-equalities, y-equalities (zero cone), α ≤ ub, −α ≤ −lb (nonnegative cone).
+    A new Clarabel solver per QP: ``DefaultSolver.update`` would keep state from the data it was
+    built with (its equilibration), so a result would depend on what that solver saw before.
+    """
+
+    def __init__(self, n: int, qp_max_iter: int):
+        self.n, self.qp_max_iter = n, qp_max_iter
+        idx = np.arange(n)
+        lo, up = (idx - 1) % n, (idx + 1) % n
+        a_, mx, my = 0, n, 2 * n  # column offsets of α, M^x, M^y
+        rows = np.concatenate([np.tile(idx, 6), np.tile(idx + n, 6), idx + 2 * n, idx + 3 * n])
+        cols = np.concatenate([
+            a_ + lo, a_ + idx, a_ + up, mx + lo, mx + idx, mx + up,
+            a_ + lo, a_ + idx, a_ + up, my + lo, my + idx, my + up,
+            a_ + idx, a_ + idx])
+        self._a = _Assembler(rows, cols, (4 * n, 3 * n))
+        # residual i touches these six variables, in the order of _J_KEYS
+        self._vars = np.stack([a_ + idx, a_ + up, mx + idx, mx + up, my + idx, my + up])
+        pr, pc = [], []
+        for k in range(6):
+            for l in range(k, 6):
+                r, c = self._vars[k], self._vars[l]
+                pr.append(np.minimum(r, c))
+                pc.append(np.maximum(r, c))
+        self._p = _Assembler(np.concatenate(pr), np.concatenate(pc), (3 * n, 3 * n))
+        self.cones = [clarabel.ZeroConeT(2 * n), clarabel.NonnegativeConeT(2 * n)]
+
+    def solve(self, qd: _QpData):
+        n = self.n
+        ones = np.ones(n)
+        a_data = self._a.data(np.concatenate([
+            qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
+            qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up, ones, -ones]))
+        # (e + Σ_k J_k z_k)² = ½ zᵀPz + qᵀz + eᵀe with P_kk = 2 J_k², P_kl = 2 J_k J_l (upper
+        # triangle) and q_k = 2 J_k e; summed over the residual blocks (same variables)
+        p_vals = sum(np.concatenate([2.0 * j[_J_KEYS[k]] * j[_J_KEYS[l]] for k in range(6) for l in range(k, 6)])
+                     for j, _ in qd.blocks)
+        p_data = self._p.data(p_vals)
+        q_vals = sum(2.0 * np.stack([j[k] for k in _J_KEYS]) * e for j, e in qd.blocks)
+        q = np.bincount(self._vars.ravel(), weights=q_vals.ravel(), minlength=3 * n)
+        q[:n] += qd.q_alpha
+        b = np.concatenate([qd.rx, qd.ry, qd.ub, -qd.lb])
+        solver = clarabel.DefaultSolver(self._p.with_data(p_data), q, self._a.with_data(a_data), b,
+                                        self.cones, _settings(self.qp_max_iter))
+        sol = solver.solve()
+        status = str(sol.status).split(".")[-1]
+        x = np.asarray(sol.x)
+        return x[:n], x[n: 2 * n], x[2 * n:], status, int(sol.iterations)
+
+
+_J_KEYS = ("a0", "a1", "x0", "x1", "y0", "y1")
+
+
+CLARABEL_SETTINGS = {
+    "verbose": False,
+    "presolve_enable": False,  # these two allow in-place data updates
+    "input_sparse_dropzeros": False,
+    # Without iterative refinement a QP takes half the time at the 2 m step and Σκ² changes by
+    # ~1e-9 relative (docs/mincurv.md); termination still checks the true residuals.
+    "iterative_refinement_enable": False,
+}
+
+
+def _settings(max_iter: int) -> clarabel.DefaultSettings:
+    settings = clarabel.DefaultSettings()
+    settings.max_iter = max_iter
+    for key, value in CLARABEL_SETTINGS.items():
+        setattr(settings, key, value)
+    return settings
+
+
+class _CvxpyQP:
+    """The same QP in cvxpy with Parameters (DPP): compiled once per N, then re-solved.
+
+    ``warm_start=False``: cvxpy would otherwise reuse its Clarabel solver through ``update``.
+    """
+
+    def __init__(self, n: int, qp_max_iter: int):
+        import cvxpy as cp
+
+        self.n, self.qp_max_iter = n, qp_max_iter
+        idx = np.arange(n)
+        ones = np.ones(n)
+        s_lo = sp.csr_matrix((ones, (idx, (idx - 1) % n)), shape=(n, n))  # (S_lo v)_i = v_{i-1}
+        s_up = sp.csr_matrix((ones, (idx, (idx + 1) % n)), shape=(n, n))
+        names = ("t_lo", "t_di", "t_up", "gx0", "gx1", "gx2", "gy0", "gy1", "gy2", "rx", "ry",
+                 "lb", "ub", "q_alpha") + tuple(f"{b}{k}" for b in "jm" for k in _J_KEYS) + ("ej", "em")
+        par = {k: cp.Parameter(n, name=k) for k in names}
+        alpha, mx, my = cp.Variable(n), cp.Variable(n), cp.Variable(n)
+
+        def tri(c0, c1, c2, v):
+            return cp.multiply(c0, s_lo @ v) + cp.multiply(c1, v) + cp.multiply(c2, s_up @ v)
+
+        t = (par["t_lo"], par["t_di"], par["t_up"])
+        cons = [
+            tri(*t, mx) + tri(par["gx0"], par["gx1"], par["gx2"], alpha) == par["rx"],
+            tri(*t, my) + tri(par["gy0"], par["gy1"], par["gy2"], alpha) == par["ry"],
+            alpha <= par["ub"], alpha >= par["lb"],
+        ]
+        cost = par["q_alpha"] @ alpha
+        for b in "jm":  # knots, midpoints
+            kappa = par[f"e{b}"]
+            for key, var in (("a", alpha), ("x", mx), ("y", my)):
+                kappa = kappa + cp.multiply(par[f"{b}{key}0"], var) + cp.multiply(par[f"{b}{key}1"], s_up @ var)
+            cost = cost + cp.sum_squares(kappa)
+        self.problem = cp.Problem(cp.Minimize(cost), cons)
+        if not self.problem.is_dpp():
+            raise AssertionError("the cvxpy minimum-curvature QP is not DPP")
+        self.par, self.alpha, self.mx, self.my = par, alpha, mx, my
+
+    def solve(self, qd: _QpData):
+        import cvxpy as cp
+
+        vals = {"t_lo": qd.t_lo, "t_di": qd.t_di, "t_up": qd.t_up, "rx": qd.rx, "ry": qd.ry,
+                "lb": qd.lb, "ub": qd.ub, "q_alpha": qd.q_alpha}
+        blocks = list(qd.blocks) + [({k: np.zeros(self.n) for k in _J_KEYS}, np.zeros(self.n))] * (2 - len(qd.blocks))
+        for b, (j, e) in zip("jm", blocks):
+            vals[f"e{b}"] = e
+            vals.update({f"{b}{k}": j[k] for k in _J_KEYS})
+        vals.update({f"gx{k}": qd.gx[k] for k in range(3)})
+        vals.update({f"gy{k}": qd.gy[k] for k in range(3)})
+        for k, v in vals.items():
+            self.par[k].value = v
+        try:
+            self.problem.solve(solver=cp.CLARABEL, warm_start=False, max_iter=self.qp_max_iter,
+                               **{k: v for k, v in CLARABEL_SETTINGS.items() if k != "verbose"})
+        except cp.SolverError as exc:
+            return None, None, None, f"SolverError: {exc}", 0
+        stats = self.problem.solver_stats
+        # cvxpy keeps only its own mapping of Clarabel's status (Solved → optimal, ...)
+        status = _CVXPY_STATUS.get(self.problem.status, f"cvxpy:{self.problem.status}")
+        if self.alpha.value is None:
+            return None, None, None, status, int(stats.num_iters or 0)
+        return self.alpha.value, self.mx.value, self.my.value, status, int(stats.num_iters or 0)
+
+
+_CACHE: OrderedDict[tuple[str, int, int], object] = OrderedDict()
+_CACHE_SIZE = 8
+
+
+def _qp_for(backend: str, n: int, qp_max_iter: int):
+    """The QP for (backend, N). Clarabel: built per call (keeping its sparsity pattern between
+    calls saved 3 %, within the noise; reusing a solver through ``update`` saved nothing and made
+    results depend on what ran before: docs/mincurv.md). cvxpy: the compiled DPP problem is
+    kept per N (structure only, no solver state), since compiling costs more than a solve."""
+    if backend == "clarabel":
+        return _ClarabelQP(n, qp_max_iter)
+    key = (backend, n, qp_max_iter)
+    qp = _CACHE.get(key)
+    if qp is None:
+        qp = _CvxpyQP(n, qp_max_iter)
+        _CACHE[key] = qp
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    _CACHE.move_to_end(key)
+    return qp

@@ -1,0 +1,171 @@
+"""The iterative QP (IQP): re-linearize, solve, accept only steps that lower the true cost."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from racebench.errors import InputError
+from racebench.track import Track
+from racebench.mincurv.defaults import (
+    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM,
+    DEFAULT_WEIGHTED, _OK_STATUSES,
+)
+from racebench.mincurv.geometry import (
+    Linearization, _points, _weights, frame_bounds, line_cost, linearize, offset_bounds, simpson_weights,
+)
+from racebench.mincurv.qp import LINEARIZATIONS, QpFailure, _J_KEYS, _qp_data, _qp_for
+
+@dataclass
+class MinCurvResult:
+    """The minimum-curvature line as offsets on the track grid, and how the solve went."""
+
+    d_m: np.ndarray
+    kappa_radpm: np.ndarray
+    """Curvature of the line (closed chord-length spline through its points)."""
+    objective: float
+    """:func:`line_cost` of the final line: ∫κ²ds (rad²/m) when weighted, else Σκ² (rad²/m²),
+    measured from the line's own points."""
+    iterations: int
+    """Outer (IQP) iterations, i.e. QPs solved."""
+    converged: bool
+    solver_status: str
+    """Clarabel's status of the last QP."""
+    lower_m: np.ndarray
+    upper_m: np.ndarray
+    timings_s: dict[str, float] = field(default_factory=dict)
+    history: list[dict[str, float]] = field(default_factory=list)
+    stop_reason: str = "converged"
+    """Why the IQP stopped: converged, the iteration cap, or no step lowering the cost."""
+
+
+# ---------------------------------------------------------------------- the solve
+MAX_STEP_HALVINGS = 12
+"""Backtracking of an IQP step: 1, ½, ¼, ... of the QP's step, until the line's true Σκ² does
+not rise; when none of these does, the IQP stops at the current line."""
+
+
+def _true_cost(track: Track, alpha: np.ndarray, weighted: bool) -> tuple[Linearization, float]:
+    lin = linearize(_points(track, alpha))
+    return lin, line_cost(lin, weighted)
+
+
+def min_curvature(
+    track: Track,
+    width_m: float,
+    *,
+    margin_m: float = 0.0,
+    weighted: bool = DEFAULT_WEIGHTED,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+    tol_radpm: float = DEFAULT_TOL_RADPM,
+    backend: str = "clarabel",
+    bounds_m: tuple[np.ndarray, np.ndarray] | None = None,
+    qp_max_iter: int = DEFAULT_QP_MAX_ITER,
+    min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO,
+    linearization: str = "exact",
+) -> MinCurvResult:
+    """The minimum-curvature line on ``track`` for a vehicle ``width_m`` wide.
+
+    Each IQP iteration solves the QP linearized at the current line, then measures the true
+    Σκ² of the result (the chord-length spline through its own points) and backtracks the step
+    until that does not rise (:data:`MAX_STEP_HALVINGS`); so the objective never increases from
+    the reference line's. ``max_iterations`` = 1 solves the single QP linearized at the
+    reference line; more re-linearize until max |κ_k − κ_{k−1}| < ``tol_radpm``, or until no
+    step lowers Σκ². ``linearization``: ``exact`` (the chord knots and first derivatives move
+    with the line, :func:`curvature_jacobian`) or ``frozen`` (Heilmeier et al.: both frozen,
+    which favours the inside of a corner: on a ring it stops where the frozen model says so).
+    Raises :class:`InputError` for infeasible bounds or bad options, :class:`QpFailure` when
+    Clarabel does not solve a QP. ``bounds_m`` = (lb, ub) replaces the bounds from
+    ``width_m``/``margin_m`` (used to compare with another line inside that line's own limits);
+    ``qp_max_iter`` is Clarabel's iteration limit per QP; ``min_spacing_ratio``: see
+    :func:`frame_bounds`. The same inputs give bit-identical results whatever ran before.
+    """
+    if backend not in BACKENDS:
+        raise InputError(f"unknown minimum-curvature backend '{backend}' (known: {', '.join(BACKENDS)})")
+    if linearization not in LINEARIZATIONS:
+        raise InputError(f"unknown minimum-curvature linearization '{linearization}' "
+                         f"(known: {', '.join(LINEARIZATIONS)})")
+    if int(max_iterations) < 1:
+        raise InputError(f"max_iterations must be ≥ 1 (got {max_iterations})")
+    if not (np.isfinite(tol_radpm) and tol_radpm > 0):
+        raise InputError(f"tol_radpm must be > 0 (got {tol_radpm})")
+    if int(qp_max_iter) < 1:
+        raise InputError(f"qp_max_iter must be ≥ 1 (got {qp_max_iter})")
+    t_start = time.perf_counter()
+    if bounds_m is None:
+        lb, ub = offset_bounds(track, width_m, margin_m)
+    else:
+        lb, ub = (np.broadcast_to(np.asarray(b, float), track.s_m.shape) for b in bounds_m)
+        bad = np.flatnonzero(~(lb <= ub))  # also catches NaN
+        if len(bad):
+            raise InputError(f"track {track.name}: lower bound above upper bound at s = {track.s_m[bad[0]]:.1f} m")
+    lb, ub = frame_bounds(track, lb, ub, min_spacing_ratio)
+    n = track.n_points
+    alpha = np.zeros(n)
+    lin, cost = _true_cost(track, alpha, weighted)
+    t0 = time.perf_counter()
+    qp = _qp_for(backend, n, int(qp_max_iter))
+    timings = {"setup": time.perf_counter() - t0, "linearize": 0.0, "qp": 0.0}
+    history: list[dict[str, float]] = [
+        {"iteration": 0, "objective": cost, "dkappa_max_radpm": float("nan"),
+         "lin_error_radpm": float("nan"), "qp_s": 0.0, "qp_iterations": 0, "step": 0.0}
+    ]
+    converged, status, k, stop = False, "", 0, "iteration cap"
+    exact = linearization == "exact"
+    for k in range(1, int(max_iterations) + 1):
+        t0 = time.perf_counter()
+        qd = _qp_data(track, lin, alpha, lb, ub, weighted, exact=exact)
+        timings["linearize"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        a_qp, mx, my, status, qp_iters = qp.solve(qd)
+        dt = time.perf_counter() - t0
+        timings["qp"] += dt
+        if status not in _OK_STATUSES or a_qp is None:
+            raise QpFailure(
+                f"track {track.name}: Clarabel did not solve the minimum-curvature QP of IQP "
+                f"iteration {k} (status {status})", status)
+        a_qp = np.clip(a_qp, lb, ub)
+        t0 = time.perf_counter()
+        j, e = qd.blocks[0]
+        kappa_pred = e + sum(j[key] * v for key, v in zip(
+            _J_KEYS, (a_qp, np.roll(a_qp, -1), mx, np.roll(mx, -1), my, np.roll(my, -1))))
+        kappa_pred = kappa_pred / np.sqrt(simpson_weights(lin.h_m, weighted)[0] if exact
+                                          else (_weights(lin.h_m) if weighted else 1.0))
+        step, a_new = 1.0, a_qp
+        lin_new, cost_new = _true_cost(track, a_new, weighted)
+        lin_error = float(np.max(np.abs(kappa_pred - lin_new.kappa_radpm)))
+        dkappa = float(np.max(np.abs(lin_new.kappa_radpm - lin.kappa_radpm)))
+        halvings = 0
+        while not cost_new <= cost and halvings < MAX_STEP_HALVINGS:
+            halvings += 1
+            step *= 0.5
+            a_new = alpha + step * (a_qp - alpha)
+            lin_new, cost_new = _true_cost(track, a_new, weighted)
+        timings["linearize"] += time.perf_counter() - t0
+        accepted = cost_new <= cost
+        dkappa_step = float(np.max(np.abs(lin_new.kappa_radpm - lin.kappa_radpm))) if accepted else 0.0
+        history.append({
+            "iteration": k, "objective": cost_new if accepted else cost,
+            "dkappa_max_radpm": dkappa_step if accepted else dkappa,
+            "lin_error_radpm": lin_error, "qp_s": dt, "qp_iterations": qp_iters,
+            "step": step if accepted else 0.0,
+        })
+        if not accepted:
+            # no step along the QP's direction lowers the cost: the line is (numerically) stationary
+            converged = dkappa < tol_radpm or np.max(np.abs(a_qp - alpha)) < 1e-6
+            stop = "converged" if converged else "no step along the QP's direction lowers the cost"
+            break
+        alpha, lin, cost = a_new, lin_new, cost_new
+        if dkappa_step < tol_radpm:
+            converged, stop = True, "converged"
+            break
+    else:
+        stop = "iteration cap"
+    timings["total"] = time.perf_counter() - t_start
+    return MinCurvResult(
+        d_m=alpha, kappa_radpm=lin.kappa_radpm, objective=cost, iterations=k,
+        converged=converged, solver_status=status, lower_m=lb, upper_m=ub, timings_s=timings,
+        history=history, stop_reason=stop,
+    )
