@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from racebench.errors import RacebenchError
+from racebench.text import format_cell
 from racebench.track import Track
 
 STUDY_TABLE_I = {
@@ -70,7 +71,7 @@ def markdown_table(rows: list[dict]) -> str:
     sep = "|" + "|".join("---" for _ in TABLE_COLUMNS) + "|"
     lines = [head, sep]
     for r in rows:
-        lines.append("| " + " | ".join(_fmt(r.get(k), f) for k, _, f in TABLE_COLUMNS) + " |")
+        lines.append("| " + " | ".join(format_cell(r.get(k), f) for k, _, f in TABLE_COLUMNS) + " |")
     if len(rows) > 1:
         cells = []
         for k, _, f in TABLE_COLUMNS:
@@ -88,12 +89,3 @@ def markdown_table(rows: list[dict]) -> str:
                                    (f"{study[k][0]:.2f} ± {study[k][1]:.2f}" if k in study else "")
                                    for k, _, _ in TABLE_COLUMNS) + " |")
     return "\n".join(lines)
-
-
-def _fmt(value, fmt: str) -> str:
-    if value is None or (isinstance(value, float) and not np.isfinite(value)):
-        return "–"
-    try:
-        return fmt.format(value)
-    except (ValueError, TypeError):
-        return str(value)

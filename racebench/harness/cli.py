@@ -24,7 +24,12 @@ from racebench.harness.plugins import load_registry
 from racebench.harness.records import Status
 from racebench.harness.results import ResultStore
 from racebench.harness.runner import run_plan
+from racebench.text import format_cell
 from racebench.track import DEFAULT_STEP_M
+
+
+def _cell(value, fmt: str) -> str:
+    return format_cell(value, fmt, missing="")
 
 console = Console(width=None if sys.stdout.isatty() else 160)
 KINDS = ["initializers", "solvers", "tracks", "vehicles", "telemetry_sources", "commands"]
@@ -289,10 +294,6 @@ def _latest_run(out_dir: Path) -> str | None:
     return runs[-1].parent.name if runs else None
 
 
-def _fmt(value, fmt: str) -> str:
-    return "" if value is None or value != value else format(value, fmt)
-
-
 def summary_table(records) -> Table:
     """One line per run; the reasons of skipped and failed runs go in the caption."""
     table = Table(title="summary", title_justify="left", caption_justify="left")
@@ -306,8 +307,8 @@ def summary_table(records) -> Table:
         status = r.shown_status
         table.add_row(
             r.track, r.vehicle, r.initializer, r.solver, str(r.repetition),
-            f"[{style.get(status, '')}]{status}[/]", _fmt(r.iterations, "d"),
-            _fmt(r.init_time_s, ".3f"), _fmt(r.solve_time_s, ".3f"), _fmt(r.lap_time_s, ".3f"),
+            f"[{style.get(status, '')}]{status}[/]", _cell(r.iterations, "d"),
+            _cell(r.init_time_s, ".3f"), _cell(r.solve_time_s, ".3f"), _cell(r.lap_time_s, ".3f"),
         )
         if r.status in (Status.FAILED, Status.SKIPPED) and r.message:
             notes.append(escape(f"{r.status}: {r.track} · {r.initializer} → {r.solver}: {r.message}"))
@@ -367,9 +368,9 @@ def report(run_dir, baseline, plots):
             t.add_column(col, no_wrap=True)
         for _, r in tests.iterrows():
             opts = "" if r.solver_options in ("", "{}") else r.solver_options
-            t.add_row(r.solver, escape(opts), r.vehicle, _fmt(r.step_m, "g"), r.initializer, str(r.pairs),
+            t.add_row(r.solver, escape(opts), r.vehicle, _cell(r.step_m, "g"), r.initializer, str(r.pairs),
                       f"{r.mean_baseline:.4g}", f"{r['mean']:.4g}", f"{100 * r.rel_change:+.1f} %",
-                      _fmt(r.p_wilcoxon, ".3g"), _fmt(r.p_ttest, ".3g"))
+                      _cell(r.p_wilcoxon, ".3g"), _cell(r.p_ttest, ".3g"))
         console.print(t)
     if plots:
         written = write_run_plots(store, frame)

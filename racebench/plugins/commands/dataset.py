@@ -14,7 +14,8 @@ from racebench.data import dataset_dir
 from racebench.dataset.build import LOSS_CHOICES, BuildOptions, build_and_write
 from racebench.dataset.cleaning import KEEP_MODES
 from racebench.dataset.files import read_dataset
-from racebench.dataset.quality import STUDY_TABLE_I, TABLE_COLUMNS, _fmt, markdown_table, summary_stats
+from racebench.dataset.quality import STUDY_TABLE_I, TABLE_COLUMNS, markdown_table, summary_stats
+from racebench.text import format_cell
 from racebench.dataset.registration import SCALE_MODES
 from racebench.dataset.selection import SelectionRules
 from racebench.dataset.sources import resolve_source
@@ -113,7 +114,7 @@ def quality_table(rows: list[dict]) -> Table:
         table.add_column(SHORT.get(k, head.replace(" [m]", "")), justify="left" if k in ("track", "driver", "loss") else "right",
                          no_wrap=True)
     for r in rows:
-        table.add_row(*[_fmt(r.get(k), f) for k, _, f in cols])
+        table.add_row(*[format_cell(r.get(k), f) for k, _, f in cols])
     study = {"rmse_cl_m": STUDY_TABLE_I["cl"]["rmse_m"], "mae_cl_m": STUDY_TABLE_I["cl"]["mae_m"],
              "rmse_mc_m": STUDY_TABLE_I["mc"]["rmse_m"], "mae_mc_m": STUDY_TABLE_I["mc"]["mae_m"]}
     table.add_section()
