@@ -151,3 +151,29 @@ def test_damaged_row_file_is_ignored_not_fatal(setup, tmp_path):
     assert rec.status == "ok" and [r["run_key"] for r in store.rows()] == [rec.run_key]
     assert (tmp_path / "d" / "runs" / "junk.json").read_text() == "{not json"
     assert json.loads(store.run_path(rec.run_key).read_text())["lap_time_s"] == rec.lap_time_s
+
+
+def test_same_key_same_numbers_alone_after_others_and_in_reverse_order(tmp_path):
+    """Bit-identical rows and lines whatever ran before in the process, in any batch order."""
+    from dataclasses import replace
+
+    reg = load_registry()
+    plan = plan_runs(reg, TrackResolver(reg), tracks="builtin:hairpin,builtin:chicane", initializers="cl,mc",
+                     solvers="qss,mincurv")
+    numbers = ("lap_time_s", "iterations", "metrics")
+
+    def results(items, name):
+        store = ResultStore(tmp_path / name)
+        recs = run_plan(replace(plan, items=items), reg, store, run_name="x")
+        return {r.run_key: ([getattr(r, k) for k in numbers], store.line(r.run_key)) for r in recs}
+
+    forward = results(plan.items, "forward")
+    backward = results(plan.items[::-1], "backward")
+    last = plan.items[-1]
+    alone = results([last], "alone")
+    assert forward.keys() == backward.keys()
+    for key, (nums, line) in forward.items():
+        assert backward[key][0] == nums
+        pd.testing.assert_frame_equal(backward[key][1], line, check_exact=True)
+    assert alone[last.key][0] == forward[last.key][0]
+    pd.testing.assert_frame_equal(alone[last.key][1], forward[last.key][1], check_exact=True)
