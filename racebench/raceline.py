@@ -22,6 +22,8 @@ class Raceline:
     lap_time_s: float | None = None
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     """Further per-grid-point arrays a solver wants to keep (controls, slip angle, ...)."""
+    info: dict[str, str | float] = field(default_factory=dict)
+    """What made the line (a checkpoint, a variant, ...): recorded in the run's row as ``seed_*``."""
 
     def __post_init__(self):
         d = np.asarray(self.d_m, float)

@@ -177,3 +177,37 @@ def test_same_key_same_numbers_alone_after_others_and_in_reverse_order(tmp_path)
         pd.testing.assert_frame_equal(backward[key][1], line, check_exact=True)
     assert alone[last.key][0] == forward[last.key][0]
     pd.testing.assert_frame_equal(alone[last.key][1], forward[last.key][1], check_exact=True)
+
+
+class Tagged:
+    """A test initializer that says what made its line."""
+
+    name = "tagged"
+    description = "centre line with an info tag"
+    options = ()
+
+    def skip_reason(self, track, vehicle):
+        return None
+
+    def generate(self, track, vehicle, options):
+        import numpy as np
+
+        from racebench import Raceline
+
+        return Raceline(track, np.zeros(track.n_points), info={"checkpoint": "fold-2", "variant": "study"})
+
+
+class TaggedPlugin:
+    @hookimpl
+    def racebench_initializers(self):
+        return [Tagged()]
+
+
+def test_what_a_seed_says_about_itself_is_recorded(tmp_path):
+    reg = load_registry(extra_plugins={"tagged": TaggedPlugin()})
+    plan = plan_runs(reg, TrackResolver(reg), tracks="builtin:hairpin", initializers="tagged", solvers="qss")
+    (rec,) = run_plan(plan, reg, ResultStore(tmp_path / "t"), run_name="t")
+    row = pd.read_parquet(tmp_path / "t" / "results.parquet").iloc[0]
+    assert rec.seed_info == {"checkpoint": "fold-2", "variant": "study"}
+    assert (row.seed_checkpoint, row.seed_variant) == ("fold-2", "study")
+    assert (tmp_path / "t" / row.seed_file).is_file()
