@@ -3,6 +3,7 @@
 Layout of ``<out>/<run-name>/``::
 
     runs/<key>.json        one row per run (the source of truth; written atomically)
+    claims/<key>.json      a run being executed (pid, host), removed when its row is written
     lines/<key>.parquet    the run's line on the grid: s_m, x_m, y_m, d_m, psi_rad, kappa_radpm,
                            vx_mps, ax_mps2 and any solver extras (controls, slip, ...)
     lines/<key>.csv        the same line in the common race-trajectory CSV layout of TUM's
@@ -163,7 +164,7 @@ class ResultStore:
             fh.close()
 
     def claim_path(self, key: str) -> Path:
-        return self.root / "runs" / f".{key}.claim"
+        return self.root / "claims" / f"{key}.json"
 
     def claim(self, key: str) -> None:
         """Mark a run as being executed (by this process on this host), until :meth:`release`."""

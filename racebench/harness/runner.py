@@ -89,6 +89,9 @@ def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Regi
     except Exception as exc:  # a plugin's bug: record it, go on
         rec.status, rec.message = Status.FAILED, f"{type(exc).__name__}: {exc}"
         rec.traceback = traceback.format_exc(limit=8)
+    except BaseException:  # Ctrl-C: the run is not done, and nobody is doing it any more
+        store.release(spec.key)
+        raise
     rec.total_time_s = time.perf_counter() - t_start
     store.write_run(rec, line, history, seed)
     store.release(spec.key)

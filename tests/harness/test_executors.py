@@ -12,7 +12,7 @@ from tests.harness.crash_plugin import MARKER_ENV
 
 TRACKS = "builtin:hairpin,builtin:chicane,builtin:sweepers"
 TIMING = ("init_time_s", "solve_time_s", "total_time_s", "timestamp", "time_solve_s", "time_qss_s", "time_qp_s",
-          "time_linearize_s", "time_mincurv_s", "executor", "workers", "threads_per_worker", "load_1min_start", "batch")
+          "time_linearize_s", "time_mincurv_s", "executor", "workers", "threads_per_worker", "load_1min_start", "batch", "code_version")
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +60,7 @@ def test_a_run_whose_worker_keeps_dying_fails_and_the_rest_is_there(cluster, tmp
     dead = by[("builtin:chicane", "crash")]
     assert dead.status == "failed" and "worker process died" in dead.message
     assert all(r.status == "ok" for k, r in by.items() if k != ("builtin:chicane", "crash")), [(k, r.message) for k, r in by.items()]
-    assert not list((tmp_path / "dead" / "runs").glob(".*.claim")) and not list((tmp_path / "dead").rglob("*.tmp"))
+    assert not list((tmp_path / "dead" / "claims").glob("*")) and not list((tmp_path / "dead").rglob("*.tmp"))
 
 
 def test_resume_across_executors_runs_only_what_is_missing(cluster, tmp_path):
