@@ -211,3 +211,25 @@ def test_what_a_seed_says_about_itself_is_recorded(tmp_path):
     assert rec.seed_info == {"checkpoint": "fold-2", "variant": "study"}
     assert (row.seed_checkpoint, row.seed_variant) == ("fold-2", "study")
     assert (tmp_path / "t" / row.seed_file).is_file()
+
+
+class Listener:
+    def __init__(self):
+        self.seen = []
+
+    @hookimpl
+    def racebench_run_finished(self, record, store_root):
+        self.seen.append((record.run_key, record.status, (store_root / "runs" / f"{record.run_key}.json").is_file()))
+        if len(self.seen) == 1:
+            raise RuntimeError("a listener's bug")
+
+
+def test_run_finished_event_after_the_files_and_a_listeners_error_is_not_fatal(tmp_path):
+    listener = Listener()
+    reg = load_registry(extra_plugins={"listener": listener})
+    plan = plan_runs(reg, TrackResolver(reg), tracks="builtin:hairpin,builtin:chicane", initializers="cl,gt",
+                     solvers="qss")
+    records = run_plan(plan, reg, ResultStore(tmp_path / "e"), run_name="e")
+    assert len(listener.seen) == len(records) == 4 and all(written for _, _, written in listener.seen)
+    assert {status for _, status, _ in listener.seen} == {"ok", "skipped"}
+    assert any("a listener's bug" in w for w in reg.warnings)
