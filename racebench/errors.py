@@ -15,3 +15,8 @@ class PluginError(RacebenchError):
 
 class SkipRun(RacebenchError):
     """Raised by a plugin to decline a combination; the run is recorded as skipped."""
+
+
+class Notice(UserWarning):
+    """Something a user should know that is not an error (issued with ``warnings.warn``);
+    the ``bench`` CLI prints it as one ``notice:`` line."""

@@ -29,7 +29,7 @@ from scipy.interpolate import CubicSpline
 from scipy.sparse.linalg import spsolve
 from scipy.spatial import cKDTree
 
-from racebench.errors import InputError
+from racebench.errors import InputError, Notice
 
 DEFAULT_STEP_M = 2.0
 MIN_RAW_POINTS = 8
@@ -42,7 +42,7 @@ CROSSOVER_MIN_ANGLE_DEG = 20.0
 """A crossover's two passes must cross at least this steeply (else the ambiguous zone is long)."""
 
 
-class CrossoverNotice(UserWarning):
+class CrossoverNotice(Notice):
     """A track's reference line crosses itself at a grade-separated crossover (a figure-eight)."""
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 import os
 import sys
+import warnings
 from datetime import datetime
 from pathlib import Path
 
@@ -18,7 +19,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from racebench.errors import InputError, RacebenchError
+from racebench.errors import InputError, Notice, RacebenchError
 from racebench.harness.planning import AUTO_VEHICLE, TrackResolver, plan_runs
 from racebench.harness.plugins import load_registry
 from racebench.harness.records import Status
@@ -40,6 +41,14 @@ EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 1, 2, 130
 def registry():
     """The plugins of this process, loaded once."""
     return load_registry()
+
+
+def _show_notice(message, category, filename, lineno, file=None, line=None, _default=warnings.showwarning):
+    """racebench's notices as one line; other libraries' warnings as Python shows them."""
+    if issubclass(category, Notice):
+        console.print(f"[yellow]notice:[/] {escape(str(message))}", highlight=False)
+    else:
+        _default(message, category, filename, lineno, file, line)
 
 
 class BenchGroup(click.Group):
@@ -71,6 +80,7 @@ def main():
       bench show track builtin:hairpin    a PNG of a track with its borders and lines
     Results go to results/<run-name>/ (results.parquet: one row per run).
     """
+    warnings.showwarning = _show_notice
 
 
 # ---------------------------------------------------------------------------- list
