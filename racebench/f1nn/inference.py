@@ -5,10 +5,12 @@
    zero residual). Each step predicts the T offsets after the history, then the windows shift
    forward by T and the prediction becomes history. Future windows depend on geometry only, so
    their encoder runs once, batched, for all steps.
-3. Prediction goes on past the finish for H + T samples: the lap's first samples are predicted a
-   second time, now from a predicted (not a centre-line) history. Over the first (H + T)/2
-   samples the second pass is used, then blended linearly into the first pass: no jump at the
-   start/finish, and the lap closes.
+3. To stay fast the lap is split into segments of ~400 m, each predicted by its own chain that
+   starts H + T samples early from a centre-line history; all chains run as one batch
+   (:func:`autoregress`). Where a chain starts, the previous chain's prediction (made from a
+   predicted history) is blended linearly into the new one over (H + T)/2 samples: no jumps, and
+   with the last chain running into the first the lap closes. ``chains=1`` is the study's
+   single pass around the lap (plus that closing blend).
 4. A periodic Gaussian filter (σ = ``smooth_samples``) removes the small steps between
    segments; back in track units the line is interpolated onto the track's grid, the mc line is
    added (residual) and the result is clipped to the corridor for a vehicle ``width_m`` wide.
@@ -22,11 +24,14 @@ import numpy as np
 import torch
 
 from racebench.f1nn.checkpoint import Checkpoint
+from racebench.f1nn.fast import FastDecoder
 from racebench.f1nn.features import (LENGTH_SCALE_M, SAMPLE_STEP_M, LapArrays, Windows, domain_scale,
                                      median_width_m, window_index)
 from racebench.mincurv import frame_bounds
 from racebench.track import Track
 
+CHAIN_SAMPLES = 200
+"""Samples per parallel autoregressive chain (400 m in the F1 domain): Spa runs as 17 chains."""
 SMOOTH_SAMPLES = 1.5
 """σ of the seam-smoothing Gaussian, in 2.0 m samples of the F1 domain."""
 
@@ -45,7 +50,7 @@ class Prediction:
 
 
 def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.ndarray | None = None,
-                  smooth_samples: float = SMOOTH_SAMPLES) -> Prediction:
+                  smooth_samples: float = SMOOTH_SAMPLES, chains: int | None = None) -> Prediction:
     """The line d(s) [m] on ``track.s_m``; ``d_mc_m`` (on the track grid) for the residual variant."""
     if ckpt.variant == "residual" and d_mc_m is None:
         raise ValueError("the residual variant needs the mc line d_mc_m")
@@ -56,7 +61,7 @@ def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.nda
         track.name, track.interp(track.kappa_radpm, s_f) / sigma,
         track.interp(track.w_left_m, s_f) * sigma, track.interp(track.w_right_m, s_f) * sigma,
         None if d_mc_m is None else track.interp(d_mc_m, s_f) * sigma)
-    line, steps = autoregress(ckpt.model, lap.geometry(ckpt.variant), ckpt.windows)
+    line, steps = autoregress(ckpt.model, lap.geometry(ckpt.variant), ckpt.windows, chains)
     line = periodic_gaussian(line, smooth_samples)
     d = periodic_interp(s_f, line * LENGTH_SCALE_M / sigma, track.length_m, track.s_m)
     if ckpt.variant == "residual":
@@ -65,29 +70,54 @@ def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.nda
 
 
 @torch.inference_mode()
-def autoregress(model, geo: np.ndarray, w: Windows) -> tuple[np.ndarray, int]:
-    """Scaled line (N,) for scaled geometry (N, C_g), starting from a zero-line history."""
+def autoregress(model, geo: np.ndarray, w: Windows, chains: int | None = None) -> tuple[np.ndarray, int]:
+    """Scaled line (N,) for scaled geometry (N, C_g); returns it and the sequential steps.
+
+    The lap is cut into ``chains`` segments (default: one per :data:`CHAIN_SAMPLES`); each chain
+    starts W = H + T samples before its segment from a zero-line history and runs forward by T
+    per step, all chains as one batch. Over the last W/2 samples before a segment the previous
+    chain's (mature) prediction is blended linearly into the new chain's. With one chain this
+    is the study's procedure plus the closing blend at the start/finish line.
+    """
     n = len(geo)
-    extra = min(w.history + w.target, n)
-    steps = -(-(n + extra) // w.target)
-    starts = np.arange(steps) * w.target
-    ih, jf = window_index(starts % n, n, w)
+    warm = w.history + w.target
+    k = chains or max(1, n // CHAIN_SAMPLES)
+    k = max(1, min(k, n // warm))
+    a = np.round(np.arange(k + 1) * n / k).astype(int)
+    seg = np.diff(a)
+    steps = -(-(int(seg.max()) + warm) // w.target)
+    starts = (a[:-1][None, :] - warm + np.arange(steps)[:, None] * w.target) % n  # (steps, K)
+    ih, jf = window_index(starts.ravel(), n, w)
     g = torch.from_numpy(np.ascontiguousarray(geo, dtype=np.float32))
-    fut_enc = model.encode_future(g[torch.from_numpy(jf)])
-    hist_geo = g[torch.from_numpy(ih)]
-    buf = torch.zeros(w.history + steps * w.target)
-    hist = torch.empty(1, w.history, geo.shape[1] + 1)
-    for k in range(steps):
-        a = k * w.target
-        hist[0, :, :-1] = hist_geo[k]
-        hist[0, :, -1] = buf[a: a + w.history]
-        buf[w.history + a: w.history + a + w.target] = model.decode(hist, fut_enc[k: k + 1])[0]
-    pred = buf[w.history:].numpy()
-    line = pred[:n].copy()
-    second = pred[n: n + extra]
-    ramp = np.clip((extra - np.arange(extra)) / max(extra / 2, 1), 0.0, 1.0)  # 1 … 1 → 0
-    line[:extra] = ramp * second + (1 - ramp) * line[:extra]
+    fast = _fast_decoder(model)
+    fut_enc = fast.encode_future(model, g[torch.from_numpy(jf)]).reshape(steps, k, w.future, -1)
+    hist_geo = g[torch.from_numpy(ih)].reshape(steps, k, w.history, -1)
+    buf = torch.zeros(k, w.history + steps * w.target)
+    hist = torch.empty(k, w.history, geo.shape[1] + 1)
+    for j in range(steps):
+        o = j * w.target
+        hist[:, :, :-1] = hist_geo[j]
+        hist[:, :, -1] = buf[:, o: o + w.history]
+        buf[:, w.history + o: w.history + o + w.target] = fast(hist, fut_enc[j])
+    pred = buf[:, w.history:].numpy()  # pred[c, i]: sample a_c − warm + i
+    line = np.empty(n)
+    for c in range(k):
+        line[a[c]: a[c + 1]] = pred[c, warm: warm + seg[c]]
+    half = min(warm // 2, n)
+    ramp = np.arange(1, half + 1) / half  # weight of the new chain
+    for c in range(k):
+        q = (a[c] - half + np.arange(half)) % n
+        line[q] = ramp * pred[c, warm - half: warm] + (1 - ramp) * line[q]
     return line, steps
+
+
+def _fast_decoder(model) -> FastDecoder:
+    """One :class:`FastDecoder` per (eval-mode, unchanging) model, kept on the model."""
+    fast = getattr(model, "_fast_decoder", None)
+    if fast is None:
+        fast = FastDecoder(model)
+        object.__setattr__(model, "_fast_decoder", fast)
+    return fast
 
 
 def periodic_gaussian(values: np.ndarray, sigma_samples: float) -> np.ndarray:

@@ -39,17 +39,35 @@ class ModelConfig:
         return asdict(self)
 
 
+class Conv1d(nn.Conv1d):
+    """``nn.Conv1d`` (same weights) that runs as im2col + one matmul when no gradient is needed:
+    for the batch of 1–16 windows of autoregressive inference that is several times faster than
+    torch's CPU path for dilated convolutions (``slow_conv_dilated2d``). Training uses torch's."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if torch.is_grad_enabled() or x.shape[0] > 32:
+            return super().forward(x)
+        (k,), (d,), (p,) = self.kernel_size, self.dilation, self.padding
+        if k == 1:
+            y = x.transpose(1, 2) @ self.weight[:, :, 0].T
+        else:
+            cols = F.pad(x, (p, p)).unfold(2, (k - 1) * d + 1, 1)[..., ::d]  # (B, C, L, k)
+            b, c, n, _ = cols.shape
+            y = cols.permute(0, 2, 1, 3).reshape(b, n, c * k) @ self.weight.reshape(self.out_channels, -1).T
+        return (y + self.bias).transpose(1, 2)
+
+
 class ResidualBlock(nn.Module):
     """conv(dilation d) → BN → ReLU → conv(dilation 2d) → BN, plus a (1×1) skip, → ReLU."""
 
     def __init__(self, c_in: int, c_out: int, kernel: int, dilation: int):
         super().__init__()
         pad1, pad2 = dilation * (kernel - 1) // 2, 2 * dilation * (kernel - 1) // 2
-        self.conv1 = nn.Conv1d(c_in, c_out, kernel, padding=pad1, dilation=dilation)
+        self.conv1 = Conv1d(c_in, c_out, kernel, padding=pad1, dilation=dilation)
         self.bn1 = nn.BatchNorm1d(c_out)
-        self.conv2 = nn.Conv1d(c_out, c_out, kernel, padding=pad2, dilation=2 * dilation)
+        self.conv2 = Conv1d(c_out, c_out, kernel, padding=pad2, dilation=2 * dilation)
         self.bn2 = nn.BatchNorm1d(c_out)
-        self.skip = nn.Conv1d(c_in, c_out, 1) if c_in != c_out else nn.Identity()
+        self.skip = Conv1d(c_in, c_out, 1) if c_in != c_out else nn.Identity()
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         y = F.relu(self.bn1(self.conv1(x)))
@@ -79,10 +97,10 @@ class F1NN(nn.Module):
         self.enc_history = TCN(cfg.history_channels, c, cfg.kernel)
         self.enc_future = TCN(cfg.future_channels, c, cfg.kernel)
         self.position = nn.Parameter(torch.zeros(1, c, cfg.history + cfg.future))
-        self.fusion = nn.Sequential(nn.Conv1d(c, c, cfg.kernel, padding=cfg.kernel // 2), nn.BatchNorm1d(c), nn.ReLU())
+        self.fusion = nn.Sequential(Conv1d(c, c, cfg.kernel, padding=cfg.kernel // 2), nn.BatchNorm1d(c), nn.ReLU())
         self.attention = nn.MultiheadAttention(c, cfg.heads, batch_first=True)
         self.norm = nn.LayerNorm(c)
-        self.target_proj = nn.Conv1d(c, cfg.target_channels, 1)
+        self.target_proj = Conv1d(c, cfg.target_channels, 1)
         self.tokens = -(-(cfg.history + cfg.future) // cfg.pool)
         n_in = c * self.tokens + cfg.target_channels * cfg.target
         self.head = nn.Sequential(nn.Linear(n_in, cfg.hidden), nn.ReLU(), nn.Linear(cfg.hidden, cfg.target))

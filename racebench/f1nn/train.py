@@ -31,13 +31,13 @@ class TrainConfig:
     history: int = 50
     future: int = 50
     target: int = 25
-    channels: int = 24
+    channels: int = 16
     hidden: int = 128
-    epochs: int = 12
+    epochs: int = 10
     batch: int = 128
     lr: float = 2e-3
     weight_decay: float = 1e-4
-    stride: int = 4
+    stride: int = 8
     augment: tuple[str, ...] = ("mirror",)
     history_noise_m: float = 0.5
     seed: int = 0
@@ -121,7 +121,7 @@ def _train(train, val, cfg: TrainConfig, on_epoch) -> TrainResult:
             loss.backward()
             opt.step()
             sched.step()
-            total += float(loss) * len(tgt[sl])
+            total += float(loss.detach()) * len(tgt[sl])
             count += len(tgt[sl])
         row = {"epoch": epoch, "train_loss": total / max(count, 1),
                "val_loss": evaluate_loss(model, val_data) if val_data else float("nan")}

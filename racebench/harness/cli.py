@@ -295,6 +295,10 @@ from racebench.dataset.cli import dataset  # noqa: E402  (a command group of its
 
 main.add_command(dataset)
 
+from racebench.f1nn.cli import train  # noqa: E402  (until the CLI takes commands from racebench_commands)
+
+main.add_command(train)
+
 
 if __name__ == "__main__":
     main()

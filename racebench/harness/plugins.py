@@ -25,6 +25,7 @@ BUILTIN_PLUGINS: dict[str, str] = {
     "initializers.groundtruth": "racebench.plugins.initializers.groundtruth",
     "initializers.tum_raceline": "racebench.plugins.initializers.tum_raceline",
     "initializers.mincurv": "racebench.plugins.initializers.mincurv",
+    "initializers.f1nn": "racebench.plugins.initializers.f1nn",
     "solvers.qss": "racebench.plugins.solvers.qss",
     "solvers.mincurv": "racebench.plugins.solvers.mincurv",
     "solvers.mintime": "racebench.plugins.solvers.mintime",

@@ -1,0 +1,93 @@
+"""``bench train``: train F1-NN's cross-validation folds and all-tracks model on the dataset."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import click
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from racebench.data import cache_dir
+from racebench.errors import InputError
+from racebench.f1nn.campaign import run_campaign
+from racebench.f1nn.crossval import make_folds
+from racebench.f1nn.data import F1_WIDTH_M, dataset_names, load_expert_tracks
+from racebench.f1nn.features import VARIANTS
+from racebench.f1nn.select import CHECKPOINT_DIR
+from racebench.f1nn.train import AUGMENTATIONS, TrainConfig
+
+DEFAULTS = TrainConfig()
+
+
+def _augment(value: str) -> tuple[str, ...]:
+    parts = tuple(p for p in value.replace("+", ",").split(",") if p and p != "none")
+    bad = [p for p in parts if p not in AUGMENTATIONS]
+    if bad:
+        raise click.BadParameter(f"unknown augmentation '{bad[0]}' (known: none, {', '.join(AUGMENTATIONS)})")
+    return parts
+
+
+@click.command("train")
+@click.option("--variant", type=click.Choice(VARIANTS + ("both",)), default="both", show_default=True)
+@click.option("--history", type=click.IntRange(1), default=DEFAULTS.history, show_default=True, help="history window [2 m samples]")
+@click.option("--future", type=click.IntRange(1), default=DEFAULTS.future, show_default=True, help="future window [samples]")
+@click.option("--target", type=click.IntRange(1), default=DEFAULTS.target, show_default=True, help="target window T ≤ future [samples]")
+@click.option("--epochs", type=click.IntRange(1), default=DEFAULTS.epochs, show_default=True)
+@click.option("--stride", type=click.IntRange(1), default=DEFAULTS.stride, show_default=True, help="training windows every N samples")
+@click.option("--augment", default=",".join(DEFAULTS.augment) or "none", show_default=True, help="none, mirror, reverse or mirror,reverse")
+@click.option("--noise", "history_noise_m", type=click.FloatRange(0), default=DEFAULTS.history_noise_m, show_default=True, help="history line noise [m]")
+@click.option("--seed", type=int, default=DEFAULTS.seed, show_default=True)
+@click.option("--fold", "folds", type=int, multiple=True, help="train only these folds (default: all)")
+@click.option("--no-all-tracks", is_flag=True, help="skip the all-tracks model")
+@click.option("--dataset", "dataset_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="dataset folder (default: $RACEBENCH_DATASET or <cache>/datasets/f1-expert)")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="output folder (default: <cache>/f1nn/train)")
+@click.option("--install", is_flag=True, help="copy the checkpoints into the package (racebench/f1nn/checkpoints)")
+def train(variant, history, future, target, epochs, stride, augment, history_noise_m, seed, folds,
+          no_all_tracks, dataset_dir, out_dir, install):
+    """Train F1-NN (leave-3-tracks-out folds + all tracks) and score every held-out track."""
+    import torch
+
+    console = Console()
+    if target > future:
+        raise InputError(f"--target {target} must be ≤ --future {future}")
+    names = dataset_names(dataset_dir)
+    if len(names) < 4:
+        raise InputError(f"{dataset_dir or 'the dataset folder'}: {len(names)} dataset tracks; "
+                         f"training needs ≥ 4 (run 'bench dataset build')")
+    out = out_dir or cache_dir() / "f1nn" / "train"
+    torch.set_num_threads(1)
+    console.print(f"loading {len(names)} dataset tracks and their mc lines …")
+    tracks = {t.name: t for t in load_expert_tracks(names, dataset_dir, F1_WIDTH_M)}
+    variants = VARIANTS if variant == "both" else (variant,)
+    n_models = (len(folds) if folds else len(make_folds(names, seed=seed))) + (0 if no_all_tracks else 1)
+    for v in variants:
+        cfg = TrainConfig(variant=v, history=history, future=future, target=target, epochs=epochs, stride=stride,
+                          augment=_augment(augment), history_noise_m=history_noise_m, seed=seed)
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                      TextColumn("{task.fields[loss]}"), TimeElapsedColumn(), console=console) as bar:
+            task = bar.add_task(f"{v}", total=n_models * epochs, loss="")
+
+            def on_epoch(fold, row):
+                bar.update(task, advance=1, description=f"{v} fold {fold}",
+                           loss=f"train {row['train_loss']:.3f} val {row['val_loss']:.3f}")
+
+            res = run_campaign(tracks, cfg, out, directory=dataset_dir, folds=list(folds) or None,
+                               all_tracks=not no_all_tracks, on_epoch=on_epoch)
+        if res.held_out:
+            table = Table(title=f"F1-NN {v}: held-out tracks ({len(res.held_out)}), metres vs the expert line")
+            for col in ("line", "RMSE", "MAE"):
+                table.add_column(col)
+            for lab, (r, rs, m, ms) in res.table().items():
+                table.add_row(lab, f"{r:.2f} ± {rs:.2f}", f"{m:.2f} ± {ms:.2f}")
+            console.print(table)
+        console.print(f"{v}: {len(res.checkpoints)} checkpoints in {out} ({res.seconds:.0f} s)")
+        if install:
+            CHECKPOINT_DIR.mkdir(parents=True, exist_ok=True)
+            for p in res.checkpoints:
+                shutil.copy2(p, CHECKPOINT_DIR / p.name)
+            console.print(f"installed into {CHECKPOINT_DIR}")

@@ -1,0 +1,1 @@
+"""Built-in command plugins: click commands that live beside their library."""
