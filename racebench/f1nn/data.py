@@ -16,7 +16,7 @@ import numpy as np
 from racebench.data import dataset_dir
 from racebench.dataset.files import paths, read_dataset
 from racebench.errors import InputError
-from racebench.f1nn.features import LapArrays, median_width_m
+from racebench.f1nn.features import LapArrays
 from racebench.mincurv import min_curvature
 from racebench.track import Track
 
@@ -38,8 +38,10 @@ class ExpertTrack:
         return LapArrays(self.name, t.kappa_radpm, t.w_left_m, t.w_right_m, self.d_mc_m, self.d_expert_m)
 
     def fingerprint(self) -> list[float]:
-        """[length_m, median width_m]: recognizes this track under another name."""
-        return [round(self.track.length_m, 2), round(median_width_m(self.track.w_left_m, self.track.w_right_m), 3)]
+        """See :func:`racebench.f1nn.select.fingerprint`: recognizes this track under another name."""
+        from racebench.f1nn.select import fingerprint
+
+        return fingerprint(self.track)
 
 
 def dataset_names(directory: Path | str | None = None) -> list[str]:

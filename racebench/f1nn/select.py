@@ -2,7 +2,7 @@
 
 A *dataset track* is one of the tracks the shipped all-tracks checkpoint saw, recognized by name
 (``tum:Monza`` or ``Monza``) or, under any other name (a copied CSV), by its fingerprint
-(length within 0.2 %, median width within 2 %). For a dataset track ``auto`` picks the first
+(length within 0.2 %, median width and total turning Σ|κ|·ds within 2 %). For a dataset track ``auto`` picks the first
 cross-validation fold that held it out; any other track gets the all-tracks checkpoint. An
 explicit checkpoint that saw the track is refused with an :class:`InputError`: a track is never
 scored by a model that trained or validated on it.
@@ -11,6 +11,8 @@ scored by a model that trained or validated on it.
 from __future__ import annotations
 
 from pathlib import Path
+
+import numpy as np
 
 from racebench.errors import InputError
 from racebench.f1nn.checkpoint import Checkpoint, load_checkpoint
@@ -34,10 +36,10 @@ def dataset_name(track: Track, ckpt: Checkpoint) -> str | None:
     base = track.name.split(":", 1)[1] if track.name.startswith("tum:") else track.name
     if base in prints:
         return base
-    length = track.length_m
-    width = median_width_m(track.w_left_m, track.w_right_m)
-    for name, (l_ref, w_ref) in prints.items():
-        if abs(length - l_ref) <= 0.002 * l_ref and abs(width - w_ref) <= 0.02 * w_ref:
+    length, width, turning = fingerprint(track)
+    for name, (l_ref, w_ref, t_ref) in prints.items():
+        if abs(length - l_ref) <= 0.002 * l_ref and abs(width - w_ref) <= 0.02 * w_ref \
+                and abs(turning - t_ref) <= 0.02 * t_ref:
             return name
     return None
 
@@ -66,5 +68,7 @@ def choose(track: Track, variant: str, checkpoint: str = AUTO, directory: Path |
 
 
 def fingerprint(track: Track) -> list[float]:
-    return [round(track.length_m, 2), round(median_width_m(track.w_left_m, track.w_right_m), 3)]
+    """[length_m, median width_m, total turning Σ|κ|·ds rad]: recognizes a track by its shape."""
+    turning = float(np.sum(np.abs(track.kappa_radpm)) * track.step_m)
+    return [round(track.length_m, 2), round(median_width_m(track.w_left_m, track.w_right_m), 3), round(turning, 3)]
 
