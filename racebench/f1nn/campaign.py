@@ -61,16 +61,17 @@ def run_campaign(tracks: dict[str, ExpertTrack], cfg: TrainConfig, out_dir: Path
         tr = train_fold(fold, tracks, cfg, (lambda row, f=fold: on_epoch(str(f.index), row)) if on_epoch else None)
         curves += [{"fold": fold.index, **row} for row in tr.history]
         path = out / f"{cfg.variant}-{'all' if fold.index == 'all' else f'fold{fold.index}'}.pt"
-        save_checkpoint(path, tr.model, fold_meta(fold, tracks, cfg, tr, digest, {}))
+        meta = fold_meta(fold, tracks, cfg, tr, digest, {})
+        save_checkpoint(path, tr.model, meta)
         ckpt = load_checkpoint(path)
         metrics = {}
         for name in fold.held_out:
             s = score(ckpt, tracks[name])
             metrics[name] = s
             res.held_out.setdefault(name, {"fold": fold.index, **s})
-        save_checkpoint(path, tr.model, fold_meta(fold, tracks, cfg, tr, digest, {
-            "held_out": metrics, "val_loss": tr.history[tr.best_epoch - 1]["val_loss"],
-            "train_loss": tr.history[tr.best_epoch - 1]["train_loss"]}))
+        meta["metrics"] = {"held_out": metrics, "val_loss": tr.history[tr.best_epoch - 1]["val_loss"],
+                           "train_loss": tr.history[tr.best_epoch - 1]["train_loss"]}
+        save_checkpoint(path, tr.model, meta)
         res.checkpoints.append(path)
     res.seconds = time.perf_counter() - t0
     res.files += write_curves(curves, out / f"{cfg.variant}-losses", cfg.variant)

@@ -66,9 +66,22 @@ def fold_meta(fold: Fold, tracks: dict[str, ExpertTrack], cfg: TrainConfig, resu
         "seen": list(fold.seen), "held_out": list(fold.held_out), "dataset_hash": dataset_hash,
         "width_range_m": [float(min(widths)), float(max(widths))],
         "fingerprints": {n: tracks[n].fingerprint() for n in tracks},
-        "metrics": metrics, "best_epoch": result.best_epoch, "loss_history": result.history,
+        "metrics": metrics, "output_gain": 1.0, "best_epoch": result.best_epoch, "loss_history": result.history,
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
+
+
+def fit_gain(ckpt: Checkpoint, tracks: list[ExpertTrack], width_m: float = F1_WIDTH_M,
+             bounds: tuple[float, float] = (0.0, 1.5)) -> float:
+    """Least-squares gain g of the network's line on ``tracks`` (validation): minimizes
+    Σ (base + g·line − expert)² with base = mc (residual) or 0 (study); clipped to ``bounds``."""
+    num = den = 0.0
+    for et in tracks:
+        base = et.d_mc_m if ckpt.variant == "residual" else 0.0
+        line = predict_track(ckpt, et.track, width_m, et.d_mc_m, gain=1.0).d_m - base
+        num += float(np.sum(line * (et.d_expert_m - base)))
+        den += float(np.sum(line * line))
+    return float(np.clip(num / den, *bounds)) if den > 0 else 1.0
 
 
 def score(ckpt: Checkpoint, et: ExpertTrack, width_m: float = F1_WIDTH_M) -> dict[str, float]:

@@ -1,8 +1,10 @@
 """Training laps from the expert-raceline dataset (``bench dataset build``).
 
-Each dataset track becomes a :class:`Track` on the dataset's own 2.0 m grid (the same reference
-line the ``tum`` plugin builds) plus its expert line and, for the residual variant, its
-minimum-curvature line for a vehicle ``width_m`` wide.
+Each dataset track becomes a :class:`Track` on the dataset's 2.0 m grid plus its expert line and
+its minimum-curvature line for a vehicle ``width_m`` wide (the residual variant's input). Where
+the TUM database is installed the track is built from it exactly as the ``tum`` plugin builds it
+(so training, Table I and ``bench run`` see the same numbers); otherwise from the reference-line
+points stored in the dataset file.
 """
 
 from __future__ import annotations
@@ -13,12 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from racebench.data import dataset_dir
-from racebench.dataset.files import paths, read_dataset
+from racebench.data import dataset_dir, find_data
+from racebench.dataset.files import load_expert_line, paths, read_dataset
 from racebench.errors import InputError
 from racebench.f1nn.features import LapArrays
 from racebench.mincurv import min_curvature
-from racebench.track import Track
+from racebench.track import Track, read_track_csv
+
+TUM_DB = "tracks/tum-racetrack-database"
 
 F1_WIDTH_M = 2.5
 """The F1 vehicle's optimization width [m]: the mc line and the corridor clip for training."""
@@ -67,11 +71,24 @@ def load_expert_track(name: str, directory: Path | str | None = None, width_m: f
         raise InputError(f"{where}: no dataset file (run 'bench dataset build')")
     c = ds.columns
     step = float(c["s_m"][1] - c["s_m"][0])
-    length = float(ds.meta.get("track_length_m", c["s_m"][-1] + step))
-    track = Track.from_grid(c["x_m"], c["y_m"], c["w_right_m"], c["w_left_m"], length_m=length,
-                            name=f"tum:{name}", vehicle="f1", source=str(where))
-    d_mc = min_curvature(track, width_m).d_m
-    return ExpertTrack(name, track, c["d_m"].copy(), d_mc)
+    track = _tum_track(name, step)
+    if track is not None:
+        d = load_expert_line(track, name, directory)
+    else:
+        length = float(ds.meta.get("track_length_m", c["s_m"][-1] + step))
+        track = Track.from_grid(c["x_m"], c["y_m"], c["w_right_m"], c["w_left_m"], length_m=length,
+                                name=f"tum:{name}", vehicle="f1", source=str(where))
+        d = c["d_m"].copy()
+    return ExpertTrack(name, track, d, min_curvature(track, width_m).d_m)
+
+
+def _tum_track(name: str, step_m: float) -> Track | None:
+    """The TUM database track as the ``tum`` plugin loads it, or None if not installed."""
+    root = find_data(TUM_DB)
+    path = root / "tracks" / f"{name}.csv" if root else None
+    if path is None or not path.is_file():
+        return None
+    return read_track_csv(path, name=f"tum:{name}", step_m=step_m, vehicle="f1")
 
 
 def load_expert_tracks(names: list[str] | None = None, directory: Path | str | None = None,

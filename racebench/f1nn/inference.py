@@ -14,6 +14,9 @@
 4. A periodic Gaussian filter (σ = ``smooth_samples``) removes the small steps between
    segments; back in track units the line is interpolated onto the track's grid, the mc line is
    added (residual) and the result is clipped to the corridor for a vehicle ``width_m`` wide.
+   Before the mc line is added, the network's line is scaled by the checkpoint's
+   ``output_gain`` (1; a gain fitted on the validation tracks was measured and did not help,
+   docs/f1nn.md).
 """
 
 from __future__ import annotations
@@ -50,8 +53,13 @@ class Prediction:
 
 
 def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.ndarray | None = None,
-                  smooth_samples: float = SMOOTH_SAMPLES, chains: int | None = None) -> Prediction:
-    """The line d(s) [m] on ``track.s_m``; ``d_mc_m`` (on the track grid) for the residual variant."""
+                  smooth_samples: float = SMOOTH_SAMPLES, chains: int | None = None,
+                  gain: float | None = None) -> Prediction:
+    """The line d(s) [m] on ``track.s_m``; ``d_mc_m`` (on the track grid) for the residual variant.
+
+    ``gain`` scales the network's line (study: d, residual: d − d_mc) after the autoregression;
+    default: the checkpoint's ``output_gain``, chosen on its validation tracks (1 if absent).
+    """
     if ckpt.variant == "residual" and d_mc_m is None:
         raise ValueError("the residual variant needs the mc line d_mc_m")
     sigma = domain_scale(median_width_m(track.w_left_m, track.w_right_m), tuple(ckpt.meta["width_range_m"]))
@@ -64,6 +72,7 @@ def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.nda
     line, steps = autoregress(ckpt.model, lap.geometry(ckpt.variant), ckpt.windows, chains)
     line = periodic_gaussian(line, smooth_samples)
     d = periodic_interp(s_f, line * LENGTH_SCALE_M / sigma, track.length_m, track.s_m)
+    d = d * (ckpt.meta.get("output_gain", 1.0) if gain is None else gain)
     if ckpt.variant == "residual":
         d = d + d_mc_m
     return Prediction(clip_to_corridor(track, d, width_m), sigma, n, steps)

@@ -2,9 +2,10 @@
 
 Windows are cut from every training lap every ``stride`` samples (a new random phase each epoch);
 augmented copies of the laps (mirror, reverse) are added. The history's line channel gets
-noise during training (a random offset per window plus white noise, ``history_noise_m``), so the
-network learns to recover from its own errors when it runs autoregressively from a centre-line
-history. The validation loss is the same loss on the validation laps' windows (teacher forcing,
+noise during training (a random offset per window plus white noise, ``history_noise_m``), and in
+a share ``history_dropout`` of the windows its oldest part is zeroed: the network learns to
+recover from its own errors and to start from the centre-line history of inference, instead of
+only continuing a perfect history. The validation loss is the same loss on the validation laps' windows (teacher forcing,
 stride T), evaluated after each epoch; the weights of the best epoch are kept.
 """
 
@@ -40,6 +41,9 @@ class TrainConfig:
     stride: int = 8
     augment: tuple[str, ...] = ("mirror",)
     history_noise_m: float = 0.5
+    history_dropout: float = 0.3
+    """Share of windows whose oldest c ~ U{1..H} history line samples are zeroed, as in the first
+    steps of inference, which start from a centre-line (zero) history."""
     seed: int = 0
     threads: int = 1
 
@@ -108,6 +112,9 @@ def _train(train, val, cfg: TrainConfig, on_epoch) -> TrainResult:
     for epoch in range(1, cfg.epochs + 1):
         hist, fut, tgt = training_windows(laps, cfg.variant, w, stride=cfg.stride, offset=int(rng.integers(cfg.stride)))
         order = rng.permutation(len(hist))
+        if cfg.history_dropout > 0:
+            cut = rng.integers(1, w.history + 1, len(hist)) * (rng.random(len(hist)) < cfg.history_dropout)
+            hist[np.arange(w.history)[None, :] < cut[:, None], -1] = 0.0
         if noise > 0:
             hist[:, :, -1] += (noise * rng.standard_normal((len(hist), 1))
                                + 0.5 * noise * rng.standard_normal((len(hist), w.history))).astype(np.float32)

@@ -1,0 +1,63 @@
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import racebench.f1nn.select as select
+from racebench.errors import InputError
+from racebench.f1nn.checkpoint import load_checkpoint
+from racebench.plugins.initializers.f1nn import F1nnInitializer
+
+from .helpers import wavy_track
+
+
+def test_library_does_not_import_harness_or_plugins():
+    code = ("import sys, racebench.f1nn, racebench.f1nn.cli, racebench.f1nn.campaign; "
+            "bad = sorted(m for m in sys.modules if m.startswith(('racebench.harness', 'racebench.plugins'))); "
+            "print(bad); sys.exit(1 if bad else 0)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_plugin_generates_and_describes(monkeypatch, tiny_checkpoints, tiny_tracks, f1):
+    monkeypatch.setattr(select, "CHECKPOINT_DIR", tiny_checkpoints)
+    init = F1nnInitializer()
+    assert {o.name for o in init.options} == {"variant", "checkpoint"}
+    line = init.generate(tiny_tracks["Gamma"].track, f1, {"variant": "study", "checkpoint": "auto"})
+    assert line.d_m.shape == tiny_tracks["Gamma"].track.s_m.shape
+    info = init.describe_last()
+    assert info["variant"] == "study" and info["fold"] == "0" and info["checkpoint"].startswith("study-fold0@")
+    other = init.generate(wavy_track("elsewhere", radius_m=90.0), f1)  # options filled with defaults
+    assert init.describe_last()["fold"] == "all" and np.all(np.isfinite(other.d_m))
+    with pytest.raises(InputError, match="trained on Gamma"):
+        init.generate(tiny_tracks["Gamma"].track, f1, {"variant": "study", "checkpoint": str(tiny_checkpoints / "study-all.pt")})
+
+
+SHIPPED = sorted(select.CHECKPOINT_DIR.glob("*.pt"))
+
+
+@pytest.mark.skipif(not SHIPPED, reason="no checkpoints shipped in racebench/f1nn/checkpoints")
+def test_shipped_checkpoints_are_small_consistent_and_hold_every_track_out():
+    assert sum(p.stat().st_size for p in SHIPPED) < 5e6
+    for variant in ("study", "residual"):
+        full_path, folds = select.shipped(variant)
+        full = load_checkpoint(full_path, variant)
+        names = set(full.seen)
+        held = set()
+        for path in folds:
+            ck = load_checkpoint(path, variant)
+            assert not set(ck.meta["held_out"]) & set(ck.seen)
+            assert ck.meta["dataset_hash"] == full.meta["dataset_hash"]
+            held |= set(ck.meta["held_out"])
+        assert held == names and len(names) == 13
+
+
+@pytest.mark.skipif(not SHIPPED, reason="no checkpoints shipped in racebench/f1nn/checkpoints")
+def test_shipped_model_on_the_roboracer_track(roboracer):
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+
+    track = BuiltinTracks().load("roboracer-l", 0.1)
+    line = F1nnInitializer().generate(track, roboracer, None)
+    half = roboracer.optimization_width_m / 2
+    assert np.all(line.d_m <= track.w_left_m - half + 1e-9) and np.all(line.d_m >= -track.w_right_m + half - 1e-9)
