@@ -52,6 +52,16 @@ class FastDecoder:
         self.target = _fold(model.target_proj)
         self.head = model.head
 
+    def pool_matrix(self, n: int) -> torch.Tensor:
+        """(tokens, n): row t averages samples t·pool … (t+1)·pool − 1 (fewer in a last, short one)."""
+        if getattr(self, "_pool", None) is None or self._pool.shape[1] != n:
+            pool = self.cfg.pool
+            idx = torch.arange(n) // pool
+            m = torch.zeros(int(idx[-1]) + 1, n)
+            m[idx, torch.arange(n)] = 1.0
+            self._pool = m / m.sum(1, keepdim=True)
+        return self._pool
+
     @staticmethod
     def _block(block: ResidualBlock):
         skip = None if isinstance(block.skip, torch.nn.Identity) else _fold(block.skip)
@@ -64,12 +74,7 @@ class FastDecoder:
             y = _conv(torch.relu(_conv(x, c1)), c2)
             x = torch.relu(y + (x if skip is None else _conv(x, skip)))
         z = torch.relu(_conv(torch.cat([x, fut_tm], dim=1) + self.position, self.fusion))
-        b, n, c = z.shape
-        pool = self.cfg.pool
-        if n % pool == 0:
-            zt = z.reshape(b, n // pool, pool, c).mean(2)
-        else:
-            zt = F.avg_pool1d(z.transpose(1, 2), pool, ceil_mode=True).transpose(1, 2)
+        zt = self.pool_matrix(z.shape[1]) @ z  # (tokens, L) @ (B, L, C): average pooling
         a, _ = self.attention(zt, zt, zt, need_weights=False)
         pooled = self.norm(zt + a).flatten(1)
         tgt = _conv(fut_tm[:, : self.cfg.target], self.target).transpose(1, 2).flatten(1)
