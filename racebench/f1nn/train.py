@@ -29,9 +29,9 @@ class TrainConfig:
     """Everything that decides a training run (stored in each checkpoint)."""
 
     variant: str = "residual"
-    history: int = 50
-    future: int = 50
-    target: int = 25
+    history: int = 100
+    future: int = 100
+    target: int = 50
     channels: int = 16
     hidden: int = 128
     epochs: int = 10
@@ -39,7 +39,7 @@ class TrainConfig:
     lr: float = 2e-3
     weight_decay: float = 1e-4
     stride: int = 8
-    augment: tuple[str, ...] = ("mirror",)
+    augment: tuple[str, ...] = ()
     history_noise_m: float = 0.5
     history_dropout: float = 0.3
     """Share of windows whose oldest c ~ U{1..H} history line samples are zeroed, as in the first
