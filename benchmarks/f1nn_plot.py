@@ -41,10 +41,11 @@ def main() -> None:
     ax.plot(*np.vstack([right, right[:1]]).T, "k-", lw=0.8)
     ax.plot(track.x_m, track.y_m, color="0.7", ls=":", lw=0.8, label="centre line (cl)")
     mc = min_curvature(track, width).d_m
-    ax.plot(*track.to_cartesian(track.s_m, mc), color="C0", lw=1.2, label="mc")
+    closed = (lambda d: np.vstack([np.column_stack(track.to_cartesian(track.s_m, d))] * 2)[: track.n_points + 1].T)
+    ax.plot(*closed(mc), color="C0", lw=1.2, label="mc")
     for i, variant in enumerate(VARIANTS):
         line = predict_line(track, width, variant)
-        ax.plot(*track.to_cartesian(track.s_m, line.d_m), color=f"C{i + 1}", lw=1.4,
+        ax.plot(*closed(line.d_m), color=f"C{i + 1}", lw=1.4,
                 label=f"f1nn {variant} ({line.checkpoint}, σ = {line.scale:.2f})")
     ax.set_aspect("equal")
     ax.set_title(f"F1-NN on {track.name} ({track.length_m:.1f} m, vehicle {vehicle.name}, width {width} m)")
