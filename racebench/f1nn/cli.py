@@ -56,9 +56,9 @@ def train(variant, history, future, target, epochs, stride, augment, history_noi
     if target > future:
         raise InputError(f"--target {target} must be ≤ --future {future}")
     names = dataset_names(dataset_dir)
-    if len(names) < 4:
+    if len(names) < 6:
         raise InputError(f"{dataset_dir or 'the dataset folder'}: {len(names)} dataset tracks; "
-                         f"training needs ≥ 4 (run 'bench dataset build')")
+                         f"leave-3-out training needs ≥ 6 (run 'bench dataset build')")
     out = out_dir or cache_dir() / "f1nn" / "train"
     torch.set_num_threads(1)
     console.print(f"loading {len(names)} dataset tracks and their mc lines …")
