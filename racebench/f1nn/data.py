@@ -19,6 +19,7 @@ from racebench.data import dataset_dir, find_data
 from racebench.dataset.files import load_expert_line, paths, read_dataset
 from racebench.errors import InputError
 from racebench.f1nn.features import LapArrays
+from racebench.f1nn.select import fingerprint
 from racebench.mincurv import min_curvature
 from racebench.track import Track, read_track_csv
 
@@ -43,8 +44,6 @@ class ExpertTrack:
 
     def fingerprint(self) -> list[float]:
         """See :func:`racebench.f1nn.select.fingerprint`: recognizes this track under another name."""
-        from racebench.f1nn.select import fingerprint
-
         return fingerprint(self.track)
 
 

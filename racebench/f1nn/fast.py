@@ -51,10 +51,11 @@ class FastDecoder:
         self.norm = model.norm
         self.target = _fold(model.target_proj)
         self.head = model.head
+        self._pool: torch.Tensor | None = None
 
     def pool_matrix(self, n: int) -> torch.Tensor:
         """(tokens, n): row t averages samples t·pool … (t+1)·pool − 1 (fewer in a last, short one)."""
-        if getattr(self, "_pool", None) is None or self._pool.shape[1] != n:
+        if self._pool is None or self._pool.shape[1] != n:
             pool = self.cfg.pool
             idx = torch.arange(n) // pool
             m = torch.zeros(int(idx[-1]) + 1, n)
