@@ -61,3 +61,24 @@ def test_shipped_model_on_the_roboracer_track(roboracer):
     line = F1nnInitializer().generate(track, roboracer, None)
     half = roboracer.optimization_width_m / 2
     assert np.all(line.d_m <= track.w_left_m - half + 1e-9) and np.all(line.d_m >= -track.w_right_m + half - 1e-9)
+
+
+def test_commands_hook_contributes_bench_train():
+    from racebench.f1nn.cli import train
+    from racebench.plugins.commands.f1nn import racebench_commands
+
+    assert racebench_commands() == [train] and train.name == "train"
+
+
+@pytest.mark.skipif(not SHIPPED, reason="no checkpoints shipped in racebench/f1nn/checkpoints")
+def test_bench_run_with_f1nn(tmp_path):
+    import pandas as pd
+    from click.testing import CliRunner
+
+    from racebench.harness.cli import main
+
+    res = CliRunner().invoke(main, ["run", "--init", "f1nn", "--solver", "qss", "--track", "builtin:hairpin",
+                                    "--out", str(tmp_path), "--name", "r"])
+    assert res.exit_code == 0, res.output
+    row = pd.read_parquet(tmp_path / "r" / "results.parquet").iloc[0]
+    assert (row.initializer, row.status) == ("f1nn", "ok") and row.lap_time_s > 0
