@@ -34,12 +34,14 @@ BUILTIN_PLUGINS: dict[str, str] = {
     "initializers.groundtruth": "racebench.plugins.initializers.groundtruth",
     "initializers.tum_raceline": "racebench.plugins.initializers.tum_raceline",
     "initializers.mincurv": "racebench.plugins.initializers.mincurv",
+    "initializers.f1nn": "racebench.plugins.initializers.f1nn",
     "solvers.qss": "racebench.plugins.solvers.qss",
     "solvers.mincurv": "racebench.plugins.solvers.mincurv",
     "solvers.mintime": "racebench.plugins.solvers.mintime",
     "telemetry.builtin": "racebench.plugins.telemetry.builtin",
     "commands.dataset": "racebench.plugins.commands.dataset",
     "commands.bridge": "racebench.plugins.commands.bridge",
+    "commands.f1nn": "racebench.plugins.commands.f1nn",
 }
 """Built-in plugin name → module. Loaded exactly like third-party entry points."""
 

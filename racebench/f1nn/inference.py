@@ -1,0 +1,154 @@
+"""Autoregressive lap prediction: the line d(s) of a whole track from one checkpoint.
+
+1. The track is resampled to the 2.0 m feature grid of the F1 domain (:mod:`features`).
+2. The first history window is the centre line (study: d = 0; residual: the mc line, i.e. a
+   zero residual). Each step predicts the T offsets after the history, then the windows shift
+   forward by T and the prediction becomes history. Future windows depend on geometry only, so
+   their encoder runs once, batched, for all steps.
+3. To stay fast the lap is split into segments of ~400 m, each predicted by its own chain that
+   starts H + T samples early from a centre-line history; all chains run as one batch
+   (:func:`autoregress`). Where a chain starts, the previous chain's prediction (made from a
+   predicted history) is blended linearly into the new one over (H + T)/2 samples: no jumps, and
+   with the last chain running into the first the lap closes. ``chains=1`` is the study's
+   single pass around the lap (plus that closing blend).
+4. A periodic Gaussian filter (σ = ``smooth_samples``) removes the small steps between
+   segments; back in track units the line is interpolated onto the track's grid, the mc line is
+   added (residual) and the result is clipped to the corridor for a vehicle ``width_m`` wide.
+   Before the mc line is added, the network's line is scaled by the checkpoint's
+   ``output_gain`` (1; a gain fitted on the validation tracks was measured and did not help,
+   docs/f1nn.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from racebench.f1nn.checkpoint import Checkpoint
+from racebench.f1nn.fast import FastDecoder
+from racebench.f1nn.features import (LENGTH_SCALE_M, SAMPLE_STEP_M, LapArrays, Windows, domain_scale,
+                                     median_width_m, window_index)
+from racebench.mincurv import frame_bounds
+from racebench.track import Track
+
+CHAIN_SAMPLES = 200
+"""Samples per parallel autoregressive chain (400 m in the F1 domain): Spa runs as 17 chains."""
+SMOOTH_SAMPLES = 1.5
+"""σ of the seam-smoothing Gaussian, in 2.0 m samples of the F1 domain."""
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The predicted line on the track's grid and how it was made."""
+
+    d_m: np.ndarray
+    scale: float
+    """Domain scale σ used (1 for F1-size tracks)."""
+    n_samples: int
+    """Feature-grid samples of the lap."""
+    steps: int
+    """Autoregressive network evaluations."""
+
+
+def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.ndarray | None = None,
+                  smooth_samples: float = SMOOTH_SAMPLES, chains: int | None = None,
+                  gain: float | None = None) -> Prediction:
+    """The line d(s) [m] on ``track.s_m``; ``d_mc_m`` (on the track grid) for the residual variant.
+
+    ``gain`` scales the network's line (study: d, residual: d − d_mc) after the autoregression;
+    default: the checkpoint's ``output_gain``, chosen on its validation tracks (1 if absent).
+    """
+    if ckpt.variant == "residual" and d_mc_m is None:
+        raise ValueError("the residual variant needs the mc line d_mc_m")
+    sigma = domain_scale(median_width_m(track.w_left_m, track.w_right_m), tuple(ckpt.meta["width_range_m"]))
+    n = max(int(round(track.length_m * sigma / SAMPLE_STEP_M)), 8)
+    s_f = np.arange(n) * (track.length_m / n)  # feature grid, track metres
+    lap = LapArrays(
+        track.name, track.interp(track.kappa_radpm, s_f) / sigma,
+        track.interp(track.w_left_m, s_f) * sigma, track.interp(track.w_right_m, s_f) * sigma,
+        None if d_mc_m is None else track.interp(d_mc_m, s_f) * sigma)
+    line, steps = autoregress(ckpt.model, lap.geometry(ckpt.variant), ckpt.windows, chains)
+    line = periodic_gaussian(line, smooth_samples)
+    d = periodic_interp(s_f, line * LENGTH_SCALE_M / sigma, track.length_m, track.s_m)
+    d = d * (ckpt.meta.get("output_gain", 1.0) if gain is None else gain)
+    if ckpt.variant == "residual":
+        d = d + d_mc_m
+    return Prediction(clip_to_corridor(track, d, width_m), sigma, n, steps)
+
+
+@torch.inference_mode()
+def autoregress(model, geo: np.ndarray, w: Windows, chains: int | None = None) -> tuple[np.ndarray, int]:
+    """Scaled line (N,) for scaled geometry (N, C_g); returns it and the sequential steps.
+
+    The lap is cut into ``chains`` segments (default: one per :data:`CHAIN_SAMPLES`); each chain
+    starts W = H + T samples before its segment from a zero-line history and runs forward by T
+    per step, all chains as one batch. Over the last W/2 samples before a segment the previous
+    chain's (mature) prediction is blended linearly into the new chain's. With one chain this
+    is the study's procedure plus the closing blend at the start/finish line.
+    """
+    n = len(geo)
+    warm = w.history + w.target
+    k = chains or max(1, n // CHAIN_SAMPLES)
+    k = max(1, min(k, n // warm))
+    a = np.round(np.arange(k + 1) * n / k).astype(int)
+    seg = np.diff(a)
+    steps = -(-(int(seg.max()) + warm) // w.target)
+    starts = (a[:-1][None, :] - warm + np.arange(steps)[:, None] * w.target) % n  # (steps, K)
+    ih, jf = window_index(starts.ravel(), n, w)
+    g = torch.from_numpy(np.ascontiguousarray(geo, dtype=np.float32))
+    fast = _fast_decoder(model)
+    fut_enc = fast.encode_future(model, g[torch.from_numpy(jf)]).reshape(steps, k, w.future, -1)
+    hist_geo = g[torch.from_numpy(ih)].reshape(steps, k, w.history, -1)
+    buf = torch.zeros(k, w.history + steps * w.target)
+    hist = torch.empty(k, w.history, geo.shape[1] + 1)
+    for j in range(steps):
+        o = j * w.target
+        hist[:, :, :-1] = hist_geo[j]
+        hist[:, :, -1] = buf[:, o: o + w.history]
+        buf[:, w.history + o: w.history + o + w.target] = fast(hist, fut_enc[j])
+    pred = buf[:, w.history:].numpy()  # pred[c, i]: sample a_c − warm + i
+    line = np.empty(n)
+    for c in range(k):
+        line[a[c]: a[c + 1]] = pred[c, warm: warm + seg[c]]
+    half = min(warm // 2, n)
+    ramp = np.arange(1, half + 1) / half  # weight of the new chain
+    for c in range(k):
+        q = (a[c] - half + np.arange(half)) % n
+        line[q] = ramp * pred[c, warm - half: warm] + (1 - ramp) * line[q]
+    return line, steps
+
+
+def _fast_decoder(model) -> FastDecoder:
+    """One :class:`FastDecoder` per (eval-mode, unchanging) model, kept on the model."""
+    fast = getattr(model, "_fast_decoder", None)
+    if fast is None:
+        fast = FastDecoder(model)
+        object.__setattr__(model, "_fast_decoder", fast)
+    return fast
+
+
+def periodic_gaussian(values: np.ndarray, sigma_samples: float) -> np.ndarray:
+    """Gaussian filter of a periodic signal (FFT), σ in samples; σ ≤ 0 returns it unchanged."""
+    if sigma_samples <= 0:
+        return values
+    f = np.fft.rfftfreq(len(values))
+    return np.fft.irfft(np.fft.rfft(values) * np.exp(-2 * (np.pi * f * sigma_samples) ** 2), n=len(values))
+
+
+def periodic_interp(s_src: np.ndarray, v_src: np.ndarray, length: float, s_dst: np.ndarray) -> np.ndarray:
+    """Linear interpolation of a periodic signal given on ``s_src`` ⊂ [0, length)."""
+    return np.interp(np.mod(s_dst, length), np.append(s_src, length), np.append(v_src, v_src[0]))
+
+
+def clip_to_corridor(track: Track, d_m: np.ndarray, width_m: float, min_spacing_ratio: float = 0.5) -> np.ndarray:
+    """d kept width/2 inside both borders (and off the reference line's centres of curvature,
+    as for the mc line); where the corridor is narrower than the vehicle, its middle."""
+    lb, ub = -track.w_right_m + width_m / 2, track.w_left_m - width_m / 2
+    try:
+        lb, ub = frame_bounds(track, lb, ub, min_spacing_ratio)
+    except ValueError:  # InputError: no room left somewhere; the plain bounds then
+        pass
+    mid = 0.5 * (lb + ub)
+    return np.where(lb > ub, mid, np.clip(d_m, lb, np.maximum(lb, ub)))
