@@ -4,7 +4,7 @@
         [--make-run] [--laps 10] [--scales 1.0,0.8] [--write docs/bridge.md] [--plots docs]
 
 The run folder holds the lines to drive: by default those of
-``bench run --init cl,mc --solver qss,mintime --track builtin:roboracer-l --vehicle roboracer
+``bench run --init cl,mc,f1nn --solver qss,mintime --track builtin:roboracer-l --vehicle roboracer
 --name drive-table`` (``--make-run`` runs it when the folder is missing; mintime takes minutes).
 Every ok line is driven ``--laps`` laps with the predictive pure-pursuit controller on the
 dynamic single-track model (racebench.bridge) at each speed scale of ``--scales`` (1.0: the
@@ -35,7 +35,7 @@ from racebench.harness.plugins import load_registry
 from racebench.harness.results import ResultStore
 
 START, END = "<!-- drive-table:start -->", "<!-- drive-table:end -->"
-RUN_CMD = ["run", "--init", "cl,mc", "--solver", "qss,mintime", "--track", "builtin:roboracer-l",
+RUN_CMD = ["run", "--init", "cl,mc,f1nn", "--solver", "qss,mintime", "--track", "builtin:roboracer-l",
            "--vehicle", "roboracer"]
 STUDY = [  # the study's numbers: their track, their car, their simulator
     ("centerline seed (study)", "7.090 ± 0.061", "3.504", "0.165 ± 0.155"),

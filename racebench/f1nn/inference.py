@@ -37,6 +37,12 @@ CHAIN_SAMPLES = 200
 """Samples per parallel autoregressive chain (400 m in the F1 domain): Spa runs as 17 chains."""
 SMOOTH_SAMPLES = 1.5
 """σ of the seam-smoothing Gaussian, in 2.0 m samples of the F1 domain."""
+SMOOTH_CUTOFF_M = 40.0
+"""Waves of the network's line shorter than this (F1 domain) are damped, as in the expert lines
+it learned from (racebench.dataset.smoothing.CUTOFF_M): the autoregression's short wiggles are
+noise, and they would dominate the line's curvature and any speed profile on it."""
+CORRIDOR_REACH_M = 40.0
+"""Where the line would leave the corridor it is pulled back over this distance each side."""
 
 
 @dataclass(frozen=True)
@@ -70,12 +76,12 @@ def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.nda
         track.interp(track.w_left_m, s_f) * sigma, track.interp(track.w_right_m, s_f) * sigma,
         None if d_mc_m is None else track.interp(d_mc_m, s_f) * sigma)
     line, steps = autoregress(ckpt.model, lap.geometry(ckpt.variant), ckpt.windows, chains)
-    line = periodic_gaussian(line, smooth_samples)
+    line = periodic_lowpass(periodic_gaussian(line, smooth_samples), SAMPLE_STEP_M, SMOOTH_CUTOFF_M)
     d = periodic_interp(s_f, line * LENGTH_SCALE_M / sigma, track.length_m, track.s_m)
     d = d * (ckpt.meta.get("output_gain", 1.0) if gain is None else gain)
     if ckpt.variant == "residual":
         d = d + d_mc_m
-    return Prediction(clip_to_corridor(track, d, width_m), sigma, n, steps)
+    return Prediction(into_corridor(track, d, width_m, CORRIDOR_REACH_M / sigma), sigma, n, steps)
 
 
 @torch.inference_mode()
@@ -135,6 +141,36 @@ def periodic_gaussian(values: np.ndarray, sigma_samples: float) -> np.ndarray:
         return values
     f = np.fft.rfftfreq(len(values))
     return np.fft.irfft(np.fft.rfft(values) * np.exp(-2 * (np.pi * f * sigma_samples) ** 2), n=len(values))
+
+
+def periodic_lowpass(values: np.ndarray, step_m: float, cutoff_m: float) -> np.ndarray:
+    """The periodic smoothing spline of ``values`` (FFT): min Σ(x − v)² + λ Σ(D₂x)², λ = (cutoff/2π)⁴,
+    which halves a wave of length ``cutoff_m`` and keeps longer ones (racebench.dataset.smoothing
+    without bounds)."""
+    omega = 2 * np.pi * np.fft.rfftfreq(len(values), d=step_m) * step_m
+    d2 = (2 - 2 * np.cos(omega)) / step_m**2
+    lam = (cutoff_m / (2 * np.pi)) ** 4
+    return np.fft.irfft(np.fft.rfft(values) / (1 + lam * d2**2), n=len(values))
+
+
+def into_corridor(track: Track, d_m: np.ndarray, width_m: float, reach_m: float, rounds: int = 3) -> np.ndarray:
+    """``d_m`` moved into the corridor without kinks: each point beyond a limit is pulled back by
+    a raised-cosine bump ``reach_m`` wide on either side (the largest bump where they overlap),
+    so the line bends away from the border over a stretch instead of being notched by a clip."""
+    d = np.asarray(d_m, float)
+    half = max(int(round(reach_m / track.step_m)), 1)
+    offsets = np.arange(-half, half + 1)
+    bump = 0.5 * (1 + np.cos(np.pi * offsets / (half + 1)))
+    for _ in range(rounds):
+        push = clip_to_corridor(track, d, width_m) - d
+        if not np.any(push):
+            break
+        up, down = np.zeros_like(d), np.zeros_like(d)
+        for k, b in zip(offsets, bump):
+            shifted = np.roll(push, k) * b
+            up, down = np.maximum(up, shifted), np.minimum(down, shifted)
+        d = d + up + down
+    return clip_to_corridor(track, d, width_m)
 
 
 def periodic_interp(s_src: np.ndarray, v_src: np.ndarray, length: float, s_dst: np.ndarray) -> np.ndarray:

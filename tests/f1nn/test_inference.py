@@ -48,3 +48,28 @@ def test_autoregress_output_length(tiny_checkpoints, tiny_tracks):
     geo = tiny_tracks["Gamma"].lap().geometry("residual")
     line, steps = autoregress(ckpt.model, geo, ckpt.windows)
     assert line.shape == (len(geo),) and np.all(np.isfinite(line)) and steps >= 1
+
+
+def test_lowpass_halves_a_wave_at_the_cutoff_and_keeps_long_ones():
+    from racebench.f1nn.inference import periodic_lowpass
+
+    s = np.arange(2000) * 2.0  # 4 km at 2 m
+    for wavelength, kept in ((40.0, 0.5), (400.0, 1.0), (8.0, 0.0)):
+        wave = np.sin(2 * np.pi * s / wavelength)
+        ratio = np.abs(periodic_lowpass(wave, 2.0, 40.0)).max()
+        assert ratio == pytest.approx(kept, abs=0.02 if kept != 0.5 else 0.06), wavelength
+
+
+def test_into_corridor_bends_away_from_a_limit_instead_of_notching():
+    from racebench.f1nn.inference import clip_to_corridor, into_corridor
+    from racebench.track import Track
+
+    theta = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    w = np.full(400, 6.0)
+    track = Track.from_points(300 * np.cos(theta), 300 * np.sin(theta), w, w, name="ring", step_m=2.0)
+    d = 3.0 * np.exp(-((track.s_m - 900.0) / 30.0) ** 2) + 2.0  # pokes 0.5 m beyond the 4.5 m limit
+    clipped, pulled = clip_to_corridor(track, d, 3.0), into_corridor(track, d, 3.0, 40.0)
+    assert np.all(pulled <= track.w_left_m - 1.5 + 1e-9) and np.all(pulled >= -track.w_right_m + 1.5 - 1e-9)
+    rough = lambda x: np.abs(np.diff(x, 2)).max()  # noqa: E731
+    assert rough(pulled) < 0.5 * rough(clipped)
+    assert np.abs(pulled - d).max() < 0.6  # pulled back by about the excess, not more
