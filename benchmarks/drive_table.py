@@ -123,7 +123,6 @@ def render(table, laps: int, track: str, vehicle: str) -> str:
             out.append(f"| {name} | {scale:g} | {planned_txt} | | | | | | 0/{laps} — {res.aborted} | {wall:.1f} |")
     for name, lap, speed, err in STUDY:
         out.append(f"| {name} | | | {lap} | {speed} | {err} | | | 10/10 | |")
-    out.append("| f1nn → mintime | | | (the `f1nn` initializer does not exist yet) | | | | | | |")
     return "\n".join(out)
 
 
