@@ -205,9 +205,10 @@ def test_ctrl_c_exits_130_and_says_how_to_continue(tmp_path):
     import signal
     import time
 
+    # 26 tracks × 40 repetitions: long enough (≈ a minute) that the interrupt comes mid-batch
     proc = subprocess.Popen([sys.executable, "-m", "racebench.harness.cli", "run", "--init", "cl", "--track", "all",
-                             "--out", str(tmp_path), "--name", "i"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
+                             "--repeat", "40", "--out", str(tmp_path), "--name", "i"], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
     runs = tmp_path / "i" / "runs"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (runs.is_dir() and any(runs.glob("*.json"))):
@@ -216,6 +217,8 @@ def test_ctrl_c_exits_130_and_says_how_to_continue(tmp_path):
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 130, out
     assert "continue with: bench run --resume" in out and "--name i" in out
+    done = len(list(runs.glob("*.json")))
+    assert 0 < done < 26 * 40 and len(pd.read_parquet(tmp_path / "i" / "results.parquet")) == done
 
 
 def test_gt_lines_are_built_on_first_use(tmp_path):
