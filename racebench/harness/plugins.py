@@ -40,6 +40,7 @@ BUILTIN_PLUGINS: dict[str, str] = {
     "telemetry.builtin": "racebench.plugins.telemetry.builtin",
     "commands.dataset": "racebench.plugins.commands.dataset",
     "commands.bridge": "racebench.plugins.commands.bridge",
+    "commands.calibrate": "racebench.plugins.commands.calibrate",
 }
 """Built-in plugin name → module. Loaded exactly like third-party entry points."""
 

@@ -1,0 +1,129 @@
+"""The speed profile in the fitting loop: :mod:`racebench.qss` with mintime's tyre limits.
+
+:mod:`racebench.qss` is a point mass whose tyres transmit μ·(m·g + c_l·v²) in any direction. The
+minimum-time model (:mod:`racebench.mintime.model`) differs in three ways that matter for a
+Formula 1 car, and this profile takes over the first two:
+
+1. **Load sensitivity.** mintime's lateral peak per wheel is μ·F_z·(1 + ε·F_z/F_z0). At 6–9 kN per
+   wheel with the old f1 tyre (F_z0 = 3 kN, ε = −0.1) that is 20–30 % less than μ·F_z, which qss
+   does not know. Here each axle's lateral capacity is μ·F_z,a·(1 + ε·F_z,a/(2·F_z0)) (its two
+   wheels at equal load F_z,a/2); the friction circle keeps radius μ·F_z per axle as mintime's
+   Kamm circle does (its longitudinal limit has no load sensitivity).
+2. **Axles.** Loads per axle from the static split and each axle's own downforce; in steady
+   cornering the front axle carries l_r/l of m·v²·κ and the rear l_f/l, so the weaker axle
+   limits. Drive and brake forces split by the vehicle's drive/brake shares (RWD: traction from
+   the rear axle only).
+3. **Not modelled** (mintime has it): lateral and longitudinal load transfer (with ε < 0 it costs
+   the loaded outer wheel some grip), the yaw and side-slip dynamics, the actuator lags, and
+   the line itself (qss keeps the line fixed, mintime optimizes it). The calibration checks the
+   remaining gap against mintime runs and documents it.
+Drag, rolling resistance, drive/brake force and power limits are those of qss and mintime.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from racebench.raceline import Raceline, lap_time_from_speed
+from racebench.vehicle import G_MPS2, Vehicle
+
+
+def _axles(veh: Vehicle):
+    """(static load, downforce coeff, lateral demand share, ε/(2F_z0)) per axle, front first."""
+    wb = veh.wheelbase_m
+    m_g = veh.mass_kg * G_MPS2
+    return (
+        (m_g * veh.cog_to_rear_m / wb, veh.lift_coeff_front_kgpm, veh.cog_to_rear_m / wb,
+         veh.tyre_front.eps / (2.0 * veh.tyre_front.fz0_n)),
+        (m_g * veh.cog_to_front_m / wb, veh.lift_coeff_rear_kgpm, veh.cog_to_front_m / wb,
+         veh.tyre_rear.eps / (2.0 * veh.tyre_rear.fz0_n)),
+    )
+
+
+def cornering_speed_limit(kappa_radpm: np.ndarray, veh: Vehicle) -> np.ndarray:
+    """Largest v at which both axles carry their share of m·v²·|κ| (load sensitivity included).
+
+    Per axle, with w = v² and F_z = a + b·w: share·m·|κ|·w = μ·F_z·(1 + e·F_z) is a quadratic
+    A·w² + B·w + C = 0 (A = μ·e·b², B = μ·b·(1 + 2·e·a) − share·m·|κ|, C = μ·a·(1 + e·a));
+    its smallest positive root is the limit. Capped at v_max.
+    """
+    k = np.abs(np.asarray(kappa_radpm, float))
+    m, mu = veh.mass_kg, veh.mu
+    w_lim = np.full(k.shape, np.inf)
+    for a, b, share, e in _axles(veh):
+        qa = mu * e * b * b
+        qb = mu * b * (1.0 + 2.0 * e * a) - share * m * k
+        qc = mu * a * (1.0 + e * a)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if abs(qa) < 1e-15:
+                w = np.where(qb < 0, -qc / qb, np.inf)
+            else:
+                disc = np.maximum(qb * qb - 4.0 * qa * qc, 0.0)
+                r1 = (-qb - np.sqrt(disc)) / (2.0 * qa)
+                r2 = (-qb + np.sqrt(disc)) / (2.0 * qa)
+                roots = np.stack([r1, r2])
+                roots = np.where(roots > 0, roots, np.inf)
+                w = roots.min(axis=0)
+        w_lim = np.minimum(w_lim, w)
+    return np.minimum(np.sqrt(w_lim), veh.v_max_mps)
+
+
+def speed_profile(kappa_radpm: np.ndarray, ds_m: np.ndarray, veh: Vehicle) -> tuple[np.ndarray, np.ndarray]:
+    """v(s) and a(s) on a closed line, forward–backward as :func:`racebench.qss.speed_profile`."""
+    n = len(kappa_radpm)
+    v_lat = cornering_speed_limit(kappa_radpm, veh)
+    m, mu, cd, cr = veh.mass_kg, veh.mu, veh.drag_coeff_kgpm, veh.rolling_resistance
+    (af, bf, sf, _), (ar, br, sr, _) = _axles(veh)
+    kd, kb = veh.drive_share_front, veh.brake_share_front
+    f_drive, f_brake, power = veh.drive_force_max_n, veh.brake_force_max_n, veh.power_max_w
+    kap = np.abs(kappa_radpm).tolist()
+    ds = np.asarray(ds_m, float).tolist()
+    v = v_lat.tolist()
+    start = int(np.argmin(v_lat))
+
+    def circle(fz: float, fy: float) -> float:
+        cap = mu * fz
+        r = 1.0 - (fy / cap) ** 2
+        return cap * math.sqrt(r) if r > 0.0 else 0.0
+
+    def limits(vi: float, ki: float) -> tuple[float, float, float]:
+        """(drive force available, brake force available, total load) at speed vi."""
+        w = vi * vi
+        fz_f, fz_r = af + bf * w, ar + br * w
+        fy = m * w * ki
+        fx_f, fx_r = circle(fz_f, sf * fy), circle(fz_r, sr * fy)
+        drive = min(fx_f / kd if kd > 0 else math.inf, fx_r / (1.0 - kd) if kd < 1 else math.inf)
+        brake = min(fx_f / kb if kb > 0 else math.inf, fx_r / (1.0 - kb) if kb < 1 else math.inf)
+        return drive, brake, fz_f + fz_r
+
+    for k in range(2 * n):
+        i = (start + k) % n
+        j = (i + 1) % n
+        vi = v[i]
+        drive, _, fz = limits(vi, kap[i])
+        fx = min(drive, f_drive, power / max(vi, 1.0))
+        acc = (fx - cd * vi * vi - cr * (m * G_MPS2)) / m
+        vj2 = vi * vi + 2.0 * acc * ds[i]
+        vj = math.sqrt(vj2) if vj2 > 0.0 else 0.0
+        if vj < v[j]:
+            v[j] = vj
+    for k in range(2 * n):
+        j = (start - k) % n
+        i = (j - 1) % n
+        vj = v[j]
+        _, brake, fz = limits(vj, kap[j])
+        dec = (min(brake, f_brake) + cd * vj * vj + cr * (m * G_MPS2)) / m
+        vi = math.sqrt(vj * vj + 2.0 * dec * ds[i])
+        if vi < v[i]:
+            v[i] = vi
+    v_arr = np.asarray(v)
+    a_arr = (np.roll(v_arr, -1) ** 2 - v_arr**2) / (2.0 * np.asarray(ds_m))
+    return v_arr, a_arr
+
+
+def lap_time_s(line: Raceline, veh: Vehicle) -> float:
+    """Lap time of ``veh`` on the fixed ``line`` with this profile."""
+    v, _ = speed_profile(line.kappa_radpm, line.ds_m, veh)
+    return lap_time_from_speed(line.ds_m, v)
