@@ -1,0 +1,133 @@
+"""Calibration (issue 13): a synthetic fit recovers a known car; bad requests are one clear line;
+a calibrated TOML round-trips through the vehicle loader."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from racebench.calibration.fit import calibrate, residuals
+from racebench.calibration.model import cornering_speed_limit, lap_time_s, speed_profile
+from racebench.calibration.params import PARAMETERS, apply, check_specs, parse_fit
+from racebench.calibration.targets import LapTarget, race_lap_time_s
+from racebench.calibration.writer import write_calibrated
+from racebench.errors import InputError
+from racebench.harness.plugins import load_registry
+from racebench.qss import speed_profile as qss_profile
+from racebench.raceline import Raceline
+from racebench.vehicle import G_MPS2, load_vehicle
+from tests.conftest import VEHICLES
+
+
+@pytest.fixture(scope="module")
+def f1():
+    return load_vehicle(VEHICLES / "f1.toml")
+
+
+@pytest.fixture(scope="module")
+def lines():
+    provider = load_registry().track_providers["builtin"]
+    out = []
+    for name in ("hairpin", "chicane", "sweepers"):
+        track = provider.load(name, 4.0)
+        out.append(Raceline(track, np.zeros(track.n_points)))
+    return out
+
+
+def _known_targets(lines, car):
+    return [LapTarget(line.track.name, line, lap_time_s(line, car), "synthetic") for line in lines]
+
+
+def test_fit_recovers_known_parameters(f1, lines):
+    truth = apply(f1, [parse_fit("mu=1:3"), parse_fit("cl_m2=1:8"), parse_fit("power_kw=300:1000")], [1.85, 4.6, 700.0])
+    targets = _known_targets(lines, truth)
+    specs = [parse_fit("mu=1.2:2.4"), parse_fit("cl_m2=2:7"), parse_fit("power_kw=500:900")]
+    result = calibrate(f1, specs, targets, race_factor=1.0)
+    assert result.values == pytest.approx([1.85, 4.6, 700.0], rel=2e-3)
+    assert all(abs(p.ratio - 1) < 1e-4 for p in result.predictions)
+
+
+def test_race_factor_scales_the_target(f1, lines):
+    targets = _known_targets(lines, f1)
+    assert np.allclose(residuals(f1, targets, race_factor=1.0), 0.0)
+    assert np.allclose(residuals(f1, targets, race_factor=0.95), 1 / 0.95 - 1)
+
+
+def test_without_load_sensitivity_the_cornering_limit_is_qss(f1, lines):
+    """eps = 0 and a point-mass aero balance equal to the static balance: qss's v limit."""
+    car = PARAMETERS["eps"].set(f1, 0.0)
+    share_front = car.cog_to_rear_m / car.wheelbase_m
+    car = replace(car, lift_coeff_front_kgpm=share_front * car.lift_coeff_kgpm,
+                  lift_coeff_rear_kgpm=(1 - share_front) * car.lift_coeff_kgpm)
+    kappa = np.array([0.0, 1e-3, 0.01, 0.05])
+    mu, m, cl = car.mu, car.mass_kg, car.lift_coeff_kgpm
+    with np.errstate(divide="ignore"):
+        expected = np.minimum(np.sqrt(np.where(m * kappa > mu * cl, mu * m * G_MPS2 / (m * kappa - mu * cl), np.inf)),
+                              car.v_max_mps)
+    assert cornering_speed_limit(kappa, car) == pytest.approx(expected, rel=1e-9)
+    # and load sensitivity (eps < 0) only ever slows the car
+    assert np.all(cornering_speed_limit(kappa, f1) <= cornering_speed_limit(kappa, PARAMETERS["eps"].set(f1, 0.0)) + 1e-9)
+    # drive and brake split like the static load, no rolling resistance (qss takes it on the
+    # aero load too, mintime on m·g only): the whole profile is qss's
+    car = replace(car, drive_share_front=share_front, brake_share_front=share_front, rolling_resistance=0.0)
+    line = lines[0]
+    v_qss, _ = qss_profile(line.kappa_radpm, line.ds_m, car)
+    v_cal, _ = speed_profile(line.kappa_radpm, line.ds_m, car)
+    assert v_cal == pytest.approx(v_qss, rel=1e-7)  # the same forward–backward passes, float order aside
+
+
+def test_calibrated_toml_round_trips(f1, lines, tmp_path):
+    targets = _known_targets(lines, f1)
+    result = calibrate(f1, [parse_fit("mu=1.2:2.0"), parse_fit("cd_m2=0.8:1.5")], targets[:2], targets[2:],
+                       race_factor=1.0, max_nfev=20)
+    path = write_calibrated(result, tmp_path / "car.toml", name="f1-test")
+    loaded = load_vehicle(path)
+    assert loaded.name == "f1-test"
+    assert replace(loaded, name=result.vehicle.name, description=result.vehicle.description,
+                   source=result.vehicle.source) == result.vehicle
+    text = path.read_text()
+    assert "held out" in text and "mu [-]" in text and "fitted: mu" in text
+
+
+@pytest.mark.parametrize("text, message", [
+    ("muu=1:2", "has no parameter 'muu'"),
+    ("mu=2:1", "lower bound 2 of 'mu' must be below the upper bound 1"),
+    ("mu=1.5", "write NAME=LOW:HIGH"),
+    ("mu=a:2", "bounds of 'mu' must be numbers"),
+])
+def test_bad_fit_specs(text, message):
+    with pytest.raises(InputError, match=message):
+        parse_fit(text)
+
+
+def test_bounds_that_admit_no_valid_vehicle(f1):
+    with pytest.raises(InputError, match="'cd_m2' must stay > 0"):
+        check_specs([parse_fit("cd_m2=-1:1")], f1)
+    with pytest.raises(InputError, match="cannot be combined"):
+        check_specs([parse_fit("cl_m2=3:5"), parse_fit("cl_front_m2=1:2")], f1)
+
+
+def test_race_lap_data(shared_data):
+    lap, source = race_lap_time_s("Monza")
+    assert lap == pytest.approx(82.727) and "VER" in source
+    with pytest.raises(InputError, match="track 'Nuerburgring': no race lap data"):
+        race_lap_time_s("Nuerburgring")
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--fit", "muu=1:2"], "no parameter 'muu'"),
+    (["--fit", "mu=2:1"], "must be below the upper bound"),
+    (["--fit", "mu=1:2", "--track", "Nuerburgring"], "no race lap data"),
+    (["--fit", "mu=1:2", "--target", "trace", "--track", "Monza"], "no speed trace data"),
+    (["--fit", "mu=1:2", "--track", "Monza", "--hold-out", "Monza"], "also in --track"),
+])
+def test_cli_bad_requests_are_one_line(shared_data, tmp_path, args, message):
+    from racebench.harness.cli import main
+
+    result = CliRunner().invoke(main, ["calibrate", *args, "--out", str(tmp_path / "x.toml")])
+    assert result.exit_code == 2
+    assert message in result.output
+    assert len([line for line in result.output.splitlines() if line.startswith("error")]) == 1
