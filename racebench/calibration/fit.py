@@ -102,12 +102,14 @@ def residuals(vehicle: Vehicle, targets: Sequence[LapTarget | TraceTarget], race
 
 def calibrate(vehicle: Vehicle, specs: list[FitSpec], targets: Sequence, held_out: Sequence = (), *,
               race_factor: float = RACE_TO_QUALIFYING, prior: float = 0.0, trace_weight: float = 1.0,
-              max_nfev: int = 200, progress: Callable[[int, float], None] | None = None) -> FitResult:
+              max_nfev: int = 200, loss: str = "linear", f_scale: float = 0.02, progress: Callable[[int, float], None] | None = None) -> FitResult:
     """Fit ``specs`` of ``vehicle`` to ``targets``; predict ``held_out`` with the fitted car.
 
     The start point is the vehicle's own value, clipped into the bounds. ``progress(nfev, cost)``
     is called after every evaluation. ``prior`` > 0 adds the weak prior (fraction of the bound
-    range per unit residual).
+    range per unit residual). ``loss="soft_l1"`` (scipy's robust loss, residuals beyond
+    ``f_scale`` count linearly) keeps a circuit whose database layout differs from the one raced
+    (see docs/vehicles.md) from pulling the whole car.
     """
     if not specs:
         raise InputError("nothing to fit: give at least one --fit NAME=LOW:HIGH")
@@ -129,7 +131,7 @@ def calibrate(vehicle: Vehicle, specs: list[FitSpec], targets: Sequence, held_ou
             progress(count[0], float(0.5 * r @ r))
         return r
 
-    sol = least_squares(fun, u0, bounds=(0.0, 1.0), diff_step=1e-3, x_scale=1.0, max_nfev=max_nfev,
+    sol = least_squares(fun, u0, bounds=(0.0, 1.0), diff_step=1e-3, x_scale=1.0, max_nfev=max_nfev, loss=loss, f_scale=f_scale,
                         xtol=1e-6, ftol=1e-8)
     x = lo + sol.x * (hi - lo)
     fitted = apply(vehicle, specs, x)

@@ -127,3 +127,14 @@ def lap_time_s(line: Raceline, veh: Vehicle) -> float:
     """Lap time of ``veh`` on the fixed ``line`` with this profile."""
     v, _ = speed_profile(line.kappa_radpm, line.ds_m, veh)
     return lap_time_from_speed(line.ds_m, v)
+
+
+def lateral_limit_g(veh: Vehicle, v_mps: float) -> float:
+    """Steady-state lateral acceleration [g] the profile's tyres allow at speed ``v_mps``
+    (weaker axle, load sensitivity included): a plausibility figure for a fitted car."""
+    w = v_mps * v_mps
+    ay = np.inf
+    for a, b, share, e in _axles(veh):
+        fz = a + b * w
+        ay = min(ay, veh.mu * fz * (1.0 + e * fz) / (share * veh.mass_kg))
+    return float(ay / G_MPS2)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import click
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -63,12 +64,14 @@ def _fixed(texts: tuple[str, ...]):
               help="race-to-qualifying factor: model lap fitted to FACTOR x fastest race lap (laps target)")
 @click.option("--prior", default=0.0, show_default=True, type=click.FloatRange(0),
               help="weak prior toward the start values (fraction of the bound range; 0 = off)")
+@click.option("--loss", type=click.Choice(["linear", "soft_l1"]), default="linear", show_default=True,
+              help="least-squares loss; soft_l1 counts residuals beyond 2 % linearly (robust to one odd circuit)")
 @click.option("--step", "step_m", default=2.0, show_default=True, type=click.FloatRange(0.5, 10))
 @click.option("--max-evals", default=200, show_default=True, type=click.IntRange(5))
 @click.option("--name", default=None, help="name of the calibrated vehicle (default: the start vehicle's)")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False, path_type=Path),
               help="TOML file to write")
-def calibrate_cmd(vehicle_spec, fits, sets, tracks, held, target, factor, prior, step_m, max_evals, name, out_path):
+def calibrate_cmd(vehicle_spec, fits, sets, tracks, held, target, factor, prior, loss, step_m, max_evals, name, out_path):
     """Fit vehicle parameters to real telemetry (qss-type speed profile in the loop)."""
     vehicle = load_registry().vehicle(vehicle_spec)
     specs = [parse_fit(f) for f in fits]
@@ -106,7 +109,7 @@ def calibrate_cmd(vehicle_spec, fits, sets, tracks, held, target, factor, prior,
             bar.update(fit_task, completed=nfev, description=f"fit: cost {cost:.3e}")
 
         result = calibrate(vehicle, specs, targets, held_targets, race_factor=factor if target == "laps" else 1.0,
-                           prior=prior, max_nfev=max_evals, progress=progress)
+                           prior=prior, loss=loss, max_nfev=max_evals, progress=progress)
         bar.update(fit_task, completed=max_evals)
     command = "bench " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     path = write_calibrated(result, out_path, name=name, command=command)
@@ -119,7 +122,7 @@ def calibrate_cmd(vehicle_spec, fits, sets, tracks, held, target, factor, prior,
 def fit_table(result) -> Table:
     table = Table(title=f"calibration: {result.status} ({result.nfev} evaluations, cost {result.cost:.3e})")
     for col in ("track", "set", "real [s]", "target [s]", "model [s]", "model/real", "trace rms [m/s]"):
-        table.add_column(col, justify="left" if col in ("track", "set") else "right")
+        table.add_column(escape(col), justify="left" if col in ("track", "set") else "right")
     for kind, preds in (("fit", result.predictions), ("held out", result.held_out)):
         for p in preds:
             table.add_row(p.track, kind, f"{p.real_lap_s:.3f}", f"{p.target_lap_s:.3f}", f"{p.model_lap_s:.3f}",
