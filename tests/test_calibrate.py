@@ -131,3 +131,16 @@ def test_cli_bad_requests_are_one_line(shared_data, tmp_path, args, message):
     assert result.exit_code == 2
     assert message in result.output
     assert len([line for line in result.output.splitlines() if line.startswith("error")]) == 1
+
+
+def test_lateral_limit_matches_mintime_closed_form(f1):
+    """Without aero, the profile's axle model (load sensitivity + lateral transfer) gives the
+    same steady-state lateral acceleration as mintime's closed form."""
+    from racebench.calibration.model import lateral_limit_g
+    from racebench.mintime.model import steady_state_lateral_accel
+
+    car = f1.with_aero()
+    assert lateral_limit_g(car, 30.0) == pytest.approx(steady_state_lateral_accel(car) / G_MPS2, rel=1e-6)
+    kappa = np.array([0.02])
+    v = cornering_speed_limit(kappa, car)[0]
+    assert v**2 * kappa[0] / G_MPS2 == pytest.approx(steady_state_lateral_accel(car) / G_MPS2, rel=1e-6)

@@ -13,10 +13,13 @@ Formula 1 car, and this profile takes over the first two:
    cornering the front axle carries l_r/l of m·v²·κ and the rear l_f/l, so the weaker axle
    limits. Drive and brake forces split by the vehicle's drive/brake shares (RWD: traction from
    the rear axle only).
-3. **Not modelled** (mintime has it): lateral and longitudinal load transfer (with ε < 0 it costs
-   the loaded outer wheel some grip), the yaw and side-slip dynamics, the actuator lags, and
-   the line itself (qss keeps the line fixed, mintime optimizes it). The calibration checks the
-   remaining gap against mintime runs and documents it.
+3. **Lateral load transfer.** With ε < 0 an axle whose wheels carry F_z,a/2 ± ΔF grips less
+   than one with equal loads: capacity μ·[F_z,a + (ε/F_z0)·(F_z,a²/2 + 2·ΔF²)], with
+   ΔF = k_a·m·a_y·h/t̄ split by the roll share k_a, as mintime's γ_y and
+   :func:`racebench.mintime.model.steady_state_lateral_accel` do.
+4. **Not modelled** (mintime has it): longitudinal load transfer, the yaw and side-slip
+   dynamics, the actuator lags, and the line itself (qss keeps the line fixed, mintime
+   optimizes it). The calibration checks the remaining gap against mintime runs and documents it.
 Drag, rolling resistance, drive/brake force and power limits are those of qss and mintime.
 """
 
@@ -31,33 +34,37 @@ from racebench.vehicle import G_MPS2, Vehicle
 
 
 def _axles(veh: Vehicle):
-    """(static load, downforce coeff, lateral demand share, ε/(2F_z0)) per axle, front first."""
+    """(static load, downforce coeff, lateral demand share, ε/(2F_z0), ΔF per unit a_y) per axle,
+    front first."""
     wb = veh.wheelbase_m
     m_g = veh.mass_kg * G_MPS2
+    transfer = veh.mass_kg * veh.cog_height_m / (0.5 * (veh.track_width_front_m + veh.track_width_rear_m))
     return (
         (m_g * veh.cog_to_rear_m / wb, veh.lift_coeff_front_kgpm, veh.cog_to_rear_m / wb,
-         veh.tyre_front.eps / (2.0 * veh.tyre_front.fz0_n)),
+         veh.tyre_front.eps / (2.0 * veh.tyre_front.fz0_n), veh.roll_share_front * transfer),
         (m_g * veh.cog_to_front_m / wb, veh.lift_coeff_rear_kgpm, veh.cog_to_front_m / wb,
-         veh.tyre_rear.eps / (2.0 * veh.tyre_rear.fz0_n)),
+         veh.tyre_rear.eps / (2.0 * veh.tyre_rear.fz0_n), (1.0 - veh.roll_share_front) * transfer),
     )
 
 
 def cornering_speed_limit(kappa_radpm: np.ndarray, veh: Vehicle) -> np.ndarray:
-    """Largest v at which both axles carry their share of m·v²·|κ| (load sensitivity included).
+    """Largest v at which both axles carry their share of m·v²·|κ| (load sensitivity and lateral
+    load transfer included).
 
-    Per axle, with w = v² and F_z = a + b·w: share·m·|κ|·w = μ·F_z·(1 + e·F_z) is a quadratic
-    A·w² + B·w + C = 0 (A = μ·e·b², B = μ·b·(1 + 2·e·a) − share·m·|κ|, C = μ·a·(1 + e·a));
-    its smallest positive root is the limit. Capped at v_max.
+    Per axle, with w = v², F_z = a + b·w, e = ε/(2·F_z0) and ΔF = t·|κ|·w: share·m·|κ|·w =
+    μ·[F_z·(1 + e·F_z) + 4·e·ΔF²] is a quadratic A·w² + B·w + C = 0 (A = μ·e·(b² + 4·t²·κ²),
+    B = μ·b·(1 + 2·e·a) − share·m·|κ|, C = μ·a·(1 + e·a)); its smallest positive root is the
+    limit. Capped at v_max.
     """
     k = np.abs(np.asarray(kappa_radpm, float))
     m, mu = veh.mass_kg, veh.mu
     w_lim = np.full(k.shape, np.inf)
-    for a, b, share, e in _axles(veh):
-        qa = mu * e * b * b
+    for a, b, share, e, t in _axles(veh):
+        qa = mu * e * (b * b + 4.0 * t * t * k * k)
         qb = mu * b * (1.0 + 2.0 * e * a) - share * m * k
         qc = mu * a * (1.0 + e * a)
         with np.errstate(divide="ignore", invalid="ignore"):
-            if abs(qa) < 1e-15:
+            if np.all(np.abs(qa) < 1e-15):
                 w = np.where(qb < 0, -qc / qb, np.inf)
             else:
                 disc = np.maximum(qb * qb - 4.0 * qa * qc, 0.0)
@@ -75,7 +82,7 @@ def speed_profile(kappa_radpm: np.ndarray, ds_m: np.ndarray, veh: Vehicle) -> tu
     n = len(kappa_radpm)
     v_lat = cornering_speed_limit(kappa_radpm, veh)
     m, mu, cd, cr = veh.mass_kg, veh.mu, veh.drag_coeff_kgpm, veh.rolling_resistance
-    (af, bf, sf, _), (ar, br, sr, _) = _axles(veh)
+    (af, bf, sf, _, _), (ar, br, sr, _, _) = _axles(veh)
     kd, kb = veh.drive_share_front, veh.brake_share_front
     f_drive, f_brake, power = veh.drive_force_max_n, veh.brake_force_max_n, veh.power_max_w
     kap = np.abs(kappa_radpm).tolist()
@@ -133,8 +140,10 @@ def lateral_limit_g(veh: Vehicle, v_mps: float) -> float:
     """Steady-state lateral acceleration [g] the profile's tyres allow at speed ``v_mps``
     (weaker axle, load sensitivity included): a plausibility figure for a fitted car."""
     w = v_mps * v_mps
-    ay = np.inf
-    for a, b, share, e in _axles(veh):
-        fz = a + b * w
-        ay = min(ay, veh.mu * fz * (1.0 + e * fz) / (share * veh.mass_kg))
-    return float(ay / G_MPS2)
+    lo, hi = 0.0, 100.0 * G_MPS2
+    for _ in range(60):  # bisection on a_y: capacity with the transfer of a_y against demand
+        ay = 0.5 * (lo + hi)
+        ok = all(veh.mu * ((a + b * w) * (1.0 + e * (a + b * w)) + 4.0 * e * (t * ay) ** 2) >= share * veh.mass_kg * ay
+                 for a, b, share, e, t in _axles(veh))
+        lo, hi = (ay, hi) if ok else (lo, ay)
+    return float(lo / G_MPS2)
