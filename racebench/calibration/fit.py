@@ -6,8 +6,11 @@ difference step suits all of them. Residuals, all dimensionless:
 * per lap target: T_model / (f·T_real) − 1, where f is the **race-to-qualifying factor**: a race
   lap carries fuel (≈ 30–60 kg mid-race) and is driven to manage tyres, so the model car
   (qualifying trim, 800 kg) is fitted to lap f = 0.95 of the fastest selected race lap;
-* per trace target: (v_model(s) − v_real(s)) / v̄_real at the real samples, divided by √N so that
-  a whole trace weighs like ``trace_weight`` lap times, plus its lap-time residual (f = 1);
+* per trace target, the features the issue judges a trace by (:mod:`racebench.calibration.compare`):
+  each apex speed v_model/v_real − 1 (model minimum within ±60 m of the real apex), the top
+  speed, and the lap time (f = 1), all weighted ``trace_weight``. Point-by-point speed
+  differences would mostly measure where the two lines brake (the model's mc line is not the
+  driver's), so they are reported (rms) but not fitted;
 * optionally a weak prior per parameter, (x − x₀)/(prior·(high − low)), keeping parameters the
   data do not determine (μ against c_l·A) near the literature value x₀ of the starting vehicle.
 
@@ -22,6 +25,7 @@ from typing import Callable, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
+from racebench.calibration.compare import compare_traces
 from racebench.calibration.model import speed_profile
 from racebench.calibration.params import FitSpec, apply
 from racebench.calibration.targets import LapTarget, TraceTarget, line_distance_m
@@ -92,9 +96,8 @@ def residuals(vehicle: Vehicle, targets: Sequence[LapTarget | TraceTarget], race
     for t in targets:
         lap, v = _model(vehicle, t)
         if isinstance(t, TraceTarget):
-            err = (trace_on_samples(t, v) - t.v_mps) / float(np.mean(t.v_mps))
-            out.append(trace_weight * err / np.sqrt(len(err)))
-            out.append([lap / t.lap_time_s - 1.0])
+            c = compare_traces(t.distance_m, t.v_mps, trace_on_samples(t, v), t.lap_time_s, lap)
+            out.append(trace_weight * np.array([a.error for a in c.apexes] + [c.top_error, c.lap_error]))
         else:
             out.append([lap / (race_factor * t.lap_time_s) - 1.0])
     return np.concatenate([np.atleast_1d(np.asarray(r, float)) for r in out])
