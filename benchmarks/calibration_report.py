@@ -48,7 +48,10 @@ def trace_table(npz: Path, vehicle) -> tuple[str, tuple]:
     length = s[-1] + (s[-1] - s[-2])
     d_real = t.distance_m * (length / t.distance_m[-1])
     v_model = np.interp(d_real, np.append(s, length), np.append(v, v[0]))
-    lap = float(np.sum(2 * np.diff(np.append(s, length)) / (v + np.roll(v, -1))))
+    runs = npz.with_name(npz.stem.rsplit("_", 1)[0] + ".jsonl")  # the solver's own lap time, if recorded
+    laps = [json.loads(x)["lap_s"] for x in runs.read_text().splitlines() if x.strip() and '"Sakhir"' in x] \
+        if runs.is_file() else []
+    lap = laps[-1] if laps else float(np.sum(2 * np.diff(np.append(s, length)) / (v + np.roll(v, -1))))
     c = compare_traces(t.distance_m, t.v_mps, v_model, t.lap_time_s, lap)
     rows = [f"lap {c.real_lap_s:.3f} s real, {c.model_lap_s:.3f} s mintime ({c.lap_error:+.1%}); top speed "
             f"{c.real_top_kmh:.0f} km/h real, {c.model_top_kmh:.0f} km/h ({c.top_error:+.1%})", "",
