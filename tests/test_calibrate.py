@@ -144,3 +144,16 @@ def test_lateral_limit_matches_mintime_closed_form(f1):
     kappa = np.array([0.02])
     v = cornering_speed_limit(kappa, car)[0]
     assert v**2 * kappa[0] / G_MPS2 == pytest.approx(steady_state_lateral_accel(car) / G_MPS2, rel=1e-6)
+
+
+def test_trace_comparison_finds_apexes_and_top_speed():
+    from racebench.calibration.compare import compare_traces
+
+    d = np.linspace(0.0, 3000.0, 601)
+    real = 80.0 - 50.0 * np.exp(-(((d - 1000.0) / 60.0) ** 2)) - 30.0 * np.exp(-(((d - 2200.0) / 80.0) ** 2))
+    model = 1.1 * np.roll(real, 4)  # 10 % faster everywhere, 20 m late
+    c = compare_traces(d, real, model, 60.0, 57.0)
+    assert [round(a.distance_m) for a in c.apexes] == [1000, 2200]
+    assert [a.error for a in c.apexes] == pytest.approx([0.1, 0.1], abs=1e-9)
+    assert c.top_error == pytest.approx(0.1) and c.lap_error == pytest.approx(-0.05)
+    assert [a.kind for a in c.apexes] == ["slow", "medium"]
