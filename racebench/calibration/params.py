@@ -131,6 +131,11 @@ def check_specs(specs: list[FitSpec], vehicle: Vehicle) -> None:
 
 def apply(vehicle: Vehicle, specs: list[FitSpec], values) -> Vehicle:
     """``vehicle`` with each fitted parameter set to its value (in order)."""
-    for s, x in zip(specs, values):
-        vehicle = s.parameter.set(vehicle, float(x))
+    return set_values(vehicle, [s.parameter for s in specs], values)
+
+
+def set_values(vehicle: Vehicle, params: list[Parameter], values) -> Vehicle:
+    """``vehicle`` with each parameter set to its value (``--set NAME=VALUE``)."""
+    for p, x in zip(params, values):
+        vehicle = p.set(vehicle, float(x))
     return vehicle

@@ -15,9 +15,7 @@ to time-optimal. Lines are cached under ``$RACEBENCH_CACHE/calibration``.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -149,6 +147,3 @@ def line_distance_m(line: Raceline, distance_m: np.ndarray, real_length_m: float
     """Real distances mapped onto the line's own arc length (both laps scaled to the same length)."""
     return np.asarray(distance_m, float) * (line.length_m / real_length_m)
 
-
-def trace_length_m(target: TraceTarget) -> float:
-    return float(target.distance_m[-1]) if math.isfinite(target.distance_m[-1]) else 0.0

@@ -19,7 +19,7 @@ from rich.table import Table
 
 from racebench import hookimpl
 from racebench.calibration.fit import RACE_TO_QUALIFYING, calibrate
-from racebench.calibration.params import apply, check_specs, lookup, parse_fit
+from racebench.calibration.params import check_specs, lookup, parse_fit, set_values
 from racebench.calibration.targets import race_lap_time_s, race_target, race_tracks, trace_target
 from racebench.calibration.writer import write_calibrated
 from racebench.errors import InputError
@@ -34,7 +34,7 @@ def _names(values: tuple[str, ...]) -> list[str]:
 
 
 def _fixed(texts: tuple[str, ...]):
-    """``--set NAME=VALUE`` → (specs-like list, values) applied before the fit."""
+    """``--set NAME=VALUE`` → (parameters, values), applied before the fit."""
     params, values = [], []
     for text in texts:
         name, eq, value = text.partition("=")
@@ -45,7 +45,7 @@ def _fixed(texts: tuple[str, ...]):
             values.append(float(value))
         except ValueError:
             raise InputError(f"--set {text}: value of '{name.strip()}' must be a number") from None
-        params.append(type("Fixed", (), {"parameter": param})())
+        params.append(param)
     return params, values
 
 
@@ -77,7 +77,7 @@ def calibrate_cmd(vehicle_spec, fits, sets, tracks, held, target, factor, prior,
     specs = [parse_fit(f) for f in fits]
     check_specs(specs, vehicle)
     fixed, values = _fixed(sets)
-    vehicle = apply(vehicle, fixed, values)
+    vehicle = set_values(vehicle, fixed, values)
     held_names = _names(held)
     names = _names(tracks)
     if target == "trace":
