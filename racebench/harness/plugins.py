@@ -42,6 +42,7 @@ BUILTIN_PLUGINS: dict[str, str] = {
     "commands.dataset": "racebench.plugins.commands.dataset",
     "commands.bridge": "racebench.plugins.commands.bridge",
     "commands.f1nn": "racebench.plugins.commands.f1nn",
+    "commands.calibrate": "racebench.plugins.commands.calibrate",
 }
 """Built-in plugin name → module. Loaded exactly like third-party entry points."""
 
