@@ -58,7 +58,7 @@ def test_closed_form_limit_matches_the_model_steady_state(name, low_cog, rel, re
 
 def test_no_steady_state_beyond_the_steering_lock(f1):
     with pytest.raises(ValueError, match="no steady state"):
-        steady_state_speed(f1.with_aero(), 3 * f1.wheelbase_m)  # needs δ ≈ l/R > steer_max_rad
+        steady_state_speed(f1.with_aero(), 1.5 * f1.wheelbase_m)  # needs δ ≈ l/R ≈ 0.67 rad ≫ steer_max_rad
 
 
 def test_load_transfer_lowers_the_limit(tum_racecar):
