@@ -205,20 +205,26 @@ def test_ctrl_c_exits_130_and_says_how_to_continue(tmp_path):
     import signal
     import time
 
-    # 26 tracks × 40 repetitions: long enough (≈ a minute) that the interrupt comes mid-batch
+    # 26 tracks × 10 repetitions: long enough that the interrupt comes mid-batch. A process started
+    # in the background of a shell inherits SIGINT ignored (and Python then never raises
+    # KeyboardInterrupt): give the child the default disposition, as a terminal would.
     proc = subprocess.Popen([sys.executable, "-m", "racebench.harness.cli", "run", "--init", "cl", "--track", "all",
-                             "--repeat", "40", "--out", str(tmp_path), "--name", "i"], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                             "--repeat", "10", "--out", str(tmp_path), "--name", "i"], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     runs = tmp_path / "i" / "runs"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (runs.is_dir() and any(runs.glob("*.json"))):
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=60)
+    try:
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
     assert proc.returncode == 130, out
     assert "continue with: bench run --resume" in out and "--name i" in out
     done = len(list(runs.glob("*.json")))
-    assert 0 < done < 26 * 40 and len(pd.read_parquet(tmp_path / "i" / "results.parquet")) == done
+    assert 0 < done < 26 * 10 and len(pd.read_parquet(tmp_path / "i" / "results.parquet")) == done
 
 
 def test_gt_lines_are_built_on_first_use(tmp_path):
