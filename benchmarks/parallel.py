@@ -4,7 +4,8 @@ Two batches, each run sequentially and on a local dask cluster of ``--workers`` 
 one sitting: small runs (cl and mc seeds, qss, on the builtin tracks) and minimum-time solves
 (cl seed, mintime, on the builtin tracks). The harness overhead per run is the batch's wall
 time less the time spent inside the plugins (generation + solve), divided by the number of runs,
-for the sequential executor (the cluster's start-up is reported on its own line).
+for the sequential executor. The cluster's start-up, with each worker loading its plugins once,
+is timed on its own and not part of the batch times.
 
     python benchmarks/parallel.py [--workers 2] [--mintime-step 6] [--out docs/parallel.md]
 """
@@ -24,6 +25,13 @@ from racebench.harness.results import ResultStore
 from racebench.harness.runner import run_plan
 
 TRACKS = "builtin:hairpin,builtin:chicane,builtin:sweepers,builtin:figure-eight"
+
+
+def warm_up() -> int:
+    """Load the plugin registry in a worker process, as its first run would."""
+    from racebench.harness.runner import _process_registry
+
+    return len(_process_registry().solvers)
 
 
 def batch(reg, executor, out: Path, name: str, **plan_args):
@@ -56,6 +64,7 @@ def main() -> None:
         executor = local_dask(args.workers, threads_per_worker=1)
         t0 = time.perf_counter()
         client, close = executor.client_factory()
+        client.run(warm_up)  # each worker loads its plugins once (imports casadi, torch, zenoh, ...)
         startup = time.perf_counter() - t0
         try:
             from racebench.harness.executors import DaskExecutor
@@ -71,7 +80,7 @@ def main() -> None:
         f"Machine: {info['cpu']}, {info['cpu_count']} cores, Python {info['python']}, "
         f"dask.distributed {__import__('distributed').__version__}; {args.workers} workers, 1 thread each.",
         "",
-        "| batch | runs | sequential [s] | {w} workers [s] | speedup | cluster start [s] | harness overhead per run "
+        "| batch | runs | sequential [s] | {w} workers [s] | speedup | cluster start + plugin load [s] | harness overhead per run "
         "(sequential) [ms] | overhead / mean solve |".format(w=args.workers),
         "|---|---|---|---|---|---|---|---|",
     ]
