@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from racebench.calibration.compare import compare_traces
-from racebench.calibration.model import lap_time_s, lateral_limit_g
+from racebench.qss_axles import lap_time_s, lateral_limit_g
 from racebench.calibration.plot import plot_traces
 from racebench.calibration.targets import race_target, trace_target
 from racebench.harness.plugins import load_registry

@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from racebench.calibration.fit import calibrate, residuals
-from racebench.calibration.model import cornering_speed_limit, lap_time_s, speed_profile
+from racebench.qss_axles import cornering_speed_limit, lap_time_s, speed_profile
 from racebench.calibration.params import PARAMETERS, apply, check_specs, parse_fit
 from racebench.calibration.targets import LapTarget, race_lap_time_s
 from racebench.calibration.writer import write_calibrated
@@ -136,7 +136,7 @@ def test_cli_bad_requests_are_one_line(shared_data, tmp_path, args, message):
 def test_lateral_limit_matches_mintime_closed_form(f1):
     """Without aero, the profile's axle model (load sensitivity + lateral transfer) gives the
     same steady-state lateral acceleration as mintime's closed form."""
-    from racebench.calibration.model import lateral_limit_g
+    from racebench.qss_axles import lateral_limit_g
     from racebench.mintime.model import steady_state_lateral_accel
 
     car = f1.with_aero()

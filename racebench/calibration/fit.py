@@ -14,7 +14,7 @@ difference step suits all of them. Residuals, all dimensionless:
 * optionally a weak prior per parameter, (x − x₀)/(prior·(high − low)), keeping parameters the
   data do not determine (μ against c_l·A) near the literature value x₀ of the starting vehicle.
 
-Each evaluation is one fixed-line speed profile per target (:mod:`racebench.calibration.model`).
+Each evaluation is one fixed-line speed profile per target (:mod:`racebench.qss_axles`).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from racebench.calibration.compare import compare_traces
-from racebench.calibration.model import speed_profile
+from racebench.qss_axles import speed_profile
 from racebench.calibration.params import FitSpec, apply
 from racebench.calibration.targets import LapTarget, TraceTarget, line_distance_m
 from racebench.errors import InputError

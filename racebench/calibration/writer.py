@@ -50,7 +50,7 @@ def fit_header(result: FitResult, command: str = "") -> list[str]:
     h = [f"Calibrated by racebench.calibration on {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC"
          + (f": {command}" if command else ""),
          "Speed profile in the loop: point-mass QSS with mintime's tyre load sensitivity, per axle",
-         "(racebench/calibration/model.py); scipy.optimize.least_squares with bounds.",
+         "(racebench/qss_axles.py); scipy.optimize.least_squares with bounds.",
          f"race-to-qualifying factor f = {result.race_factor:g} (model lap fitted to f x fastest race lap);"
          f" prior = {result.prior:g}; cost = {result.cost:.3e}; evaluations = {result.nfev}; {result.status}",
          "fitted parameter: start -> value [low, high]"]

@@ -1,4 +1,4 @@
-"""The speed profile in the fitting loop: :mod:`racebench.qss` with mintime's tyre limits.
+"""The quasi-steady speed profile with the minimum-time model's tyre limits (calibration, full seeds).
 
 :mod:`racebench.qss` is a point mass whose tyres transmit μ·(m·g + c_l·v²) in any direction. The
 minimum-time model (:mod:`racebench.mintime.model`) differs in three ways that matter for a
@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from racebench.qss import forward_backward
 from racebench.raceline import Raceline, lap_time_from_speed
 from racebench.vehicle import G_MPS2, Vehicle
 
@@ -78,56 +79,37 @@ def cornering_speed_limit(kappa_radpm: np.ndarray, veh: Vehicle) -> np.ndarray:
 
 
 def speed_profile(kappa_radpm: np.ndarray, ds_m: np.ndarray, veh: Vehicle) -> tuple[np.ndarray, np.ndarray]:
-    """v(s) and a(s) on a closed line, forward–backward as :func:`racebench.qss.speed_profile`."""
-    n = len(kappa_radpm)
-    v_lat = cornering_speed_limit(kappa_radpm, veh)
+    """v(s) and a(s) on a closed line (:func:`racebench.qss.forward_backward` with these limits)."""
     m, mu, cd, cr = veh.mass_kg, veh.mu, veh.drag_coeff_kgpm, veh.rolling_resistance
     (af, bf, sf, _, _), (ar, br, sr, _, _) = _axles(veh)
     kd, kb = veh.drive_share_front, veh.brake_share_front
     f_drive, f_brake, power = veh.drive_force_max_n, veh.brake_force_max_n, veh.power_max_w
     kap = np.abs(kappa_radpm).tolist()
-    ds = np.asarray(ds_m, float).tolist()
-    v = v_lat.tolist()
-    start = int(np.argmin(v_lat))
+    resist = cr * (m * G_MPS2)
 
     def circle(fz: float, fy: float) -> float:
         cap = mu * fz
         r = 1.0 - (fy / cap) ** 2
         return cap * math.sqrt(r) if r > 0.0 else 0.0
 
-    def limits(vi: float, ki: float) -> tuple[float, float, float]:
-        """(drive force available, brake force available, total load) at speed vi."""
+    def axle_forces(vi: float, ki: float) -> tuple[float, float]:
+        """Longitudinal force each axle has left beside its share of the cornering force."""
         w = vi * vi
-        fz_f, fz_r = af + bf * w, ar + br * w
         fy = m * w * ki
-        fx_f, fx_r = circle(fz_f, sf * fy), circle(fz_r, sr * fy)
-        drive = min(fx_f / kd if kd > 0 else math.inf, fx_r / (1.0 - kd) if kd < 1 else math.inf)
-        brake = min(fx_f / kb if kb > 0 else math.inf, fx_r / (1.0 - kb) if kb < 1 else math.inf)
-        return drive, brake, fz_f + fz_r
+        return circle(af + bf * w, sf * fy), circle(ar + br * w, sr * fy)
 
-    for k in range(2 * n):
-        i = (start + k) % n
-        j = (i + 1) % n
-        vi = v[i]
-        drive, _, fz = limits(vi, kap[i])
+    def accel(vi: float, i: int) -> float:
+        fx_f, fx_r = axle_forces(vi, kap[i])
+        drive = min(fx_f / kd if kd > 0 else math.inf, fx_r / (1.0 - kd) if kd < 1 else math.inf)
         fx = min(drive, f_drive, power / max(vi, 1.0))
-        acc = (fx - cd * vi * vi - cr * (m * G_MPS2)) / m
-        vj2 = vi * vi + 2.0 * acc * ds[i]
-        vj = math.sqrt(vj2) if vj2 > 0.0 else 0.0
-        if vj < v[j]:
-            v[j] = vj
-    for k in range(2 * n):
-        j = (start - k) % n
-        i = (j - 1) % n
-        vj = v[j]
-        _, brake, fz = limits(vj, kap[j])
-        dec = (min(brake, f_brake) + cd * vj * vj + cr * (m * G_MPS2)) / m
-        vi = math.sqrt(vj * vj + 2.0 * dec * ds[i])
-        if vi < v[i]:
-            v[i] = vi
-    v_arr = np.asarray(v)
-    a_arr = (np.roll(v_arr, -1) ** 2 - v_arr**2) / (2.0 * np.asarray(ds_m))
-    return v_arr, a_arr
+        return (fx - cd * vi * vi - resist) / m
+
+    def decel(vj: float, j: int) -> float:
+        fx_f, fx_r = axle_forces(vj, kap[j])
+        brake = min(fx_f / kb if kb > 0 else math.inf, fx_r / (1.0 - kb) if kb < 1 else math.inf)
+        return (min(brake, f_brake) + cd * vj * vj + resist) / m
+
+    return forward_backward(cornering_speed_limit(kappa_radpm, veh), ds_m, accel, decel)
 
 
 def lap_time_s(line: Raceline, veh: Vehicle) -> float:
