@@ -48,7 +48,8 @@ def trajectory_text(raceline: Raceline, *, closed: bool = True, psi_zero: str = 
     if info:
         lines.append(f"# {info}")
     lines.append("# " + "; ".join(COLUMNS))
-    lines += ["; ".join(f"{v:.7f}" for v in row) for row in rows]
+    row_format = "; ".join(["%.7f"] * rows.shape[1])
+    lines += [row_format % tuple(row) for row in rows.tolist()]
     return "\n".join(lines) + "\n"
 
 

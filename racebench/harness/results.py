@@ -32,6 +32,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from racebench.errors import RacebenchError
 from racebench.export import trajectory_text
@@ -45,14 +47,17 @@ def _file_mode() -> int:
     return 0o666 & ~umask
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
+def atomic_write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
+    """Write ``data`` to a temporary file and rename it over ``path`` (readers see the old file or
+    the new one, never half of one); ``durable`` also syncs it to disk before the rename."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                fh.flush()
+                os.fsync(fh.fileno())
         os.chmod(tmp, _file_mode())
         os.replace(tmp, path)
     except BaseException:
@@ -60,12 +65,14 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         raise
 
 
-def atomic_write_frame(path: Path, frame: pd.DataFrame) -> None:
+def atomic_write_frame(path: Path, frame: pd.DataFrame | pa.Table) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
     try:
-        if path.suffix == ".csv":
+        if isinstance(frame, pa.Table):
+            pq.write_table(frame, tmp)
+        elif path.suffix == ".csv":
             frame.to_csv(tmp, index=False, float_format="%.6f")
         else:
             frame.to_parquet(tmp, index=False)
@@ -118,7 +125,7 @@ class ResultStore:
         key = record.run_key
         if line is not None:
             atomic_write_frame(self.root / "lines" / f"{key}.parquet", _line_frame(line))
-            atomic_write_bytes(self.root / "lines" / f"{key}.csv", trajectory_text(line).encode())
+            atomic_write_bytes(self.root / "lines" / f"{key}.csv", trajectory_text(line).encode(), durable=False)
             record.line_file = f"lines/{key}.parquet"
         if seed is not None:
             atomic_write_frame(self.root / "lines" / f"{key}.seed.parquet", _line_frame(seed))
@@ -170,7 +177,8 @@ class ResultStore:
         """Mark a run as being executed (by this process on this host), until :meth:`release`."""
         import socket
 
-        atomic_write_bytes(self.claim_path(key), json.dumps({"pid": os.getpid(), "host": socket.gethostname()}).encode())
+        atomic_write_bytes(self.claim_path(key), json.dumps({"pid": os.getpid(), "host": socket.gethostname()}).encode(),
+                           durable=False)
 
     def release(self, key: str) -> None:
         self.claim_path(key).unlink(missing_ok=True)
@@ -201,8 +209,10 @@ class ResultStore:
         return pd.read_parquet(self.root / "lines" / f"{key}.parquet")
 
 
-def _line_frame(line: Raceline) -> pd.DataFrame:
-    return pd.DataFrame({k: np.asarray(v) for k, v in line.arrays().items() if np.ndim(v) == 1})
+def _line_frame(line: Raceline) -> pa.Table:
+    """The line's per-point arrays as a table (pyarrow directly: pandas' conversion costs more
+    than the write)."""
+    return pa.table({k: np.asarray(v) for k, v in line.arrays().items() if np.ndim(v) == 1})
 
 
 def _json_default(obj):
