@@ -20,7 +20,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from racebench.errors import InputError, Notice, RacebenchError
-from racebench.harness.planning import AUTO_VEHICLE, TrackResolver, plan_runs
+from racebench.harness.planning import AUTO_VEHICLE, TrackResolver, plan_runs, split_names
+from racebench.harness.presets import PRESETS
 from racebench.harness.plugins import load_registry
 from racebench.harness.records import Status
 from racebench.harness.results import ResultStore
@@ -169,7 +170,11 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
 @click.option("--step", "step_m", type=float, default=DEFAULT_STEP_M, show_default=True,
               help="Arc-length step of the track grid [m] (RoboRacer tracks use ≤ 0.1 m).")
 @click.option("--repeat", type=click.IntRange(1), default=1, show_default=True, help="Repetitions of each run.")
-@click.option("--seed", "seed_mode", default=None, help="How a solver uses the seed (mintime: geometry|full).")
+@click.option("--seed", "seed_mode", default=None,
+              help="How a solver uses the seed (mintime: geometry|full); a comma list runs each mode.")
+@click.option("--preset", type=click.Choice(sorted(PRESETS)), default=None,
+              help="A named set of the arguments above (study = the paper's benchmark, docs/results.md); "
+                   "arguments given as well override it.")
 @click.option("--option", "-o", "option_pairs", multiple=True, metavar="[PLUGIN.]KEY=VALUE",
               help="Plugin option, repeatable (e.g. -o mintime.max_iter=500); 'bench options NAME' lists them.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("results"),
@@ -191,19 +196,26 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
 @click.option("--retries", type=click.IntRange(0), default=1, show_default=True,
               help="Times a run is retried when its worker process dies (then it is recorded as failed).")
 @click.pass_context
-def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, option_pairs, out_dir, run_name, resume,
-        workers, executor_name, scheduler, slurm_pairs, threads_per_worker, retries):
+def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset, option_pairs, out_dir, run_name,
+        resume, workers, executor_name, scheduler, slurm_pairs, threads_per_worker, retries):
     """Run the cross product tracks × vehicles × initializers × solvers and record every run.
 
     Exit codes: 0 all ok or skipped, 1 some run failed, 2 bad input, 130 interrupted.
     """
+    if preset:
+        given = {p for p in PRESETS[preset] if ctx.get_parameter_source(p) == click.core.ParameterSource.COMMANDLINE}
+        values = {p: v for p, v in PRESETS[preset].items() if p not in given}
+        inits, solvers, tracks = values.get("inits", inits), values.get("solvers", solvers), values.get("tracks", tracks)
+        vehicles, seed_mode = values.get("vehicles", vehicles), values.get("seed_mode", seed_mode)
+        workers = values.get("workers", workers) if executor_name in ("auto", "local") else workers
     reg = registry()
     for name, why in reg.failed.items():
         console.print(f"[yellow]plugin '{escape(name)}' failed to load and is left out:[/] {escape(why)}", highlight=False)
     args = dict(inits=inits, solvers=solvers, tracks=tracks, vehicles=vehicles, step_m=step_m, repeat=repeat,
                 options=_parse_options(option_pairs))
     if seed_mode:
-        args["options"]["seed"] = seed_mode
+        modes = split_names(seed_mode)
+        args["options"]["seed"] = modes if len(modes) > 1 else modes[0]
     run_name = run_name or (_latest_run(out_dir) if resume else None) or datetime.now().strftime("run-%Y%m%d-%H%M%S")
     store = ResultStore(out_dir / run_name)
     stored = store.read_plan() if resume else None

@@ -179,7 +179,8 @@ def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initialize
     if not track_names:
         raise InputError("no tracks to run (is the TUM database installed? 'bench tracks fetch tum')")
     vehicle_specs = list(dict.fromkeys(split_names(vehicles) or [AUTO_VEHICLE]))
-    init_opts, solver_opts = _parse_options(registry, init_names, solver_names, options or {})
+    sweeps = option_sweeps(options or {})
+    parsed = [_parse_options(registry, init_names, solver_names, combo) for combo in sweeps]
     plan.request = {"tracks": track_names, "vehicles": vehicle_specs, "initializers": init_names,
                     "solvers": solver_names, "repeat": repetitions, "step_m": step_m,
                     "options": dict(sorted((options or {}).items()))}
@@ -190,19 +191,33 @@ def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initialize
     for v in vehicle_specs + [t.vehicle for t in loaded.values()] * (AUTO_VEHICLE in vehicle_specs):
         if v != AUTO_VEHICLE and v not in vehicles_by_spec:
             vehicles_by_spec[v] = registry.vehicle(v)
-    for tname, vspec, init, solver in itertools.product(track_names, vehicle_specs, init_names, solver_names):
+    seen: set[str] = set()
+    for tname, vspec, init, solver, (init_opts, solver_opts) in itertools.product(
+            track_names, vehicle_specs, init_names, solver_names, parsed):
         track = loaded[tname]
         vname = track.vehicle if vspec == AUTO_VEHICLE else vspec
         vehicle = vehicles_by_spec[vname]
         base = RunSpec(track=tname, vehicle=vname, initializer=init, solver=solver, step_m=step_m,
                        init_options=init_opts[init], solver_options=solver_opts[solver],
                        vehicle_digest=vehicle_digest(vehicle))
+        if base.key in seen:  # a swept option this pair does not have
+            continue
+        seen.add(base.key)
         reason = skip_reason(registry, track, vehicle, init, solver)
         if reason:
             plan.items.append(Skip(base, reason))
             continue
         plan.items += [RunSpec(**{**asdict(base), "repetition": rep}) for rep in range(repetitions)]
     return plan
+
+
+def option_sweeps(options: dict) -> list[dict]:
+    """One options dict per combination of the swept values (a list value sweeps that key)."""
+    keys = [k for k, v in options.items() if isinstance(v, (list, tuple))]
+    if not keys:
+        return [dict(options)]
+    combos = itertools.product(*(options[k] for k in keys))
+    return [{**options, **dict(zip(keys, values))} for values in combos]
 
 
 def skip_reason(registry: Registry, track: Track, vehicle: Vehicle, init: str, solver: str) -> str | None:

@@ -71,6 +71,16 @@ def test_plan_is_the_cross_product(setup):
     assert same.key != RunSpec("builtin:hairpin", "f1", "cl", "qss", solver_options=(("seed", "full"),)).key
 
 
+def test_a_swept_option_multiplies_only_the_plugins_that_have_it(setup):
+    reg, resolver, _ = setup
+    plan = plan_runs(reg, resolver, tracks="builtin:hairpin,builtin:sweepers", initializers="cl,mc",
+                     solvers="qss,mintime", options={"seed": ["geometry", "full"]})
+    modes = [dict(s.solver_options).get("seed") for s in plan.specs]
+    # qss has no seed option: one run per track and seed; mintime: one per seed mode
+    assert modes.count(None) == 2 * 2 and modes.count("geometry") == modes.count("full") == 2 * 2
+    assert len(set(plan.keys)) == len(plan.keys) == 12
+
+
 def test_bad_names_fail_before_running(setup):
     reg, resolver, _ = setup
     with pytest.raises(InputError, match="unknown track 'Atlantis'"):
