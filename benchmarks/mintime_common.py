@@ -14,6 +14,7 @@ if "RACEBENCH_DATA" not in os.environ and (REPO.parent / "shared" / "data").is_d
 
 from racebench.export import write_trajectory_csv  # noqa: E402
 from racebench.harness.machine import machine_info  # noqa: E402
+from racebench.options import resolve  # noqa: E402
 from racebench.plugins.solvers.mintime import MintimeSolver  # noqa: E402
 from racebench.plugins.tracks.tum import TumTracks  # noqa: E402
 from racebench.raceline import Raceline  # noqa: E402
@@ -35,7 +36,8 @@ def timed_run(track_name: str, vehicle: str, options: dict, seed: str = "cl", ou
     track = TumTracks().load(track_name, 2.0)
     veh = load_vehicle(VEHICLES / f"{vehicle}.toml")
     d = np.zeros(track.n_points) if seed == "cl" else track.lines[seed]
-    result = MintimeSolver().solve(Raceline(track, d), veh, dict(options))
+    solver = MintimeSolver()
+    result = solver.solve(Raceline(track, d), veh, resolve(solver, {k: str(v) for k, v in options.items()}))
     if out_dir is not None and result.raceline is not None:
         tag = "_".join(f"{k}-{v}" for k, v in sorted(options.items())) or "default"
         write_trajectory_csv(result.raceline, out_dir / f"{track_name}_{seed}_{tag}.csv")

@@ -30,6 +30,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("tol", float, 1e-7, "IPOPT convergence tolerance", low=0, low_open=True),
     Option("mu_strategy", str, "monotone", "IPOPT barrier strategy: monotone or adaptive", choices=("monotone", "adaptive")),
     Option("mu_init", float, 0.1, "IPOPT initial barrier parameter", low=0, low_open=True),
+    Option("start", str, "auto", "IPOPT's barrier start: auto (a full seed's start follows its constraint violation, docs/seeds.md) or fixed (mu_init and IPOPT's default bound push for every seed)", choices=("auto", "fixed")),
     Option("penalty_steer", float, 10.0, "weight of Σ(Δδ)² [1/rad²] (control-rate smoothing)", low=0),
     Option("penalty_force", float, 0.01, "weight of Σ(ΔF/(m·g))² (control-rate smoothing of drive+brake force)", low=0),
     Option("v_guess_mps", float, None, "constant speed of the geometry seed [m/s] (default min(20, v_max/2))", low=0, low_open=True),
@@ -58,6 +59,7 @@ class MintimeConfig:
     tol: float = 1e-7
     mu_strategy: str = "monotone"
     mu_init: float = 0.1
+    start: str = "auto"
     penalty_steer: float = 10.0
     penalty_force: float = 0.01
     v_guess_mps: float = 20.0
@@ -82,8 +84,12 @@ class MintimeConfig:
 
     def warm_config(self) -> "MintimeConfig":
         """Settings for a solve started from a nearby solution (small barrier, small bound push)."""
-        push = {"bound_push": self.warm_bound_push, "bound_frac": self.warm_bound_push}
-        return replace(self, mu_init=self.warm_mu_init, ipopt={**push, **self.ipopt})
+        return self.start_config(self.warm_mu_init, self.warm_bound_push)
+
+    def start_config(self, mu_init: float, bound_push: float) -> "MintimeConfig":
+        """These settings with another barrier start (options given as ``ipopt.*`` win)."""
+        push = {"bound_push": bound_push, "bound_frac": bound_push}
+        return replace(self, mu_init=mu_init, ipopt={**push, **self.ipopt})
 
 
 def default_step_m(vehicle: Vehicle) -> float:

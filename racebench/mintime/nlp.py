@@ -231,6 +231,15 @@ class Transcription:
         ub += ([1.0] * 5 + [0.0]) * self.n_alg
         return np.array(lb), np.array(ub)
 
+    def row_kinds(self) -> np.ndarray:
+        """The kind of every constraint row (collocation, continuity, power, friction, ...)."""
+        d = self.grid.colloc.degree
+        row = ["collocation"] * (NX * d) + ["continuity"] * NX + ["power"] + ["friction"] * 4
+        row += ["load_transfer", "pedal", "rate_steer", "rate_drive", "rate_brake"]
+        row += (["power"] + ["friction"] * 4 + ["load_transfer"]) * self.n_alg
+        kinds = np.tile(np.array(row), self.grid.n)
+        return np.concatenate([kinds, np.full(len(self.lbg) - len(kinds), "track_limit")])
+
     def _local_function(self) -> ca.Function:
         """interval(z, p) → (g_k, dt_k + pen_k) with z = [X_k, U_k, X_kc, X_{k+1}, U_{k−1}], p = [κ_kc, κ_k]."""
         d = self.grid.colloc.degree
@@ -284,14 +293,29 @@ class Transcription:
         _G, DT, _PEN = self.interval.map(n)(X, U, XC, ALG, X[:, nxt], U[:, prv], ca.DM(params[:-1]),
                                             ca.DM(params[-1:]))
         self.lap_time_fn = ca.Function("lap_time", [w], [ca.sum2(DT)])
-        nlp = {"x": w, "f": f, "g": g}
-        opts = {"print_time": False, "error_on_fail": False, "ipopt": self.cfg.ipopt_options()}
+        self.g_fn = ca.Function("g", [w], [g])
+        self._nlp = {"x": w, "f": f, "g": g}
+        self._nlp_opts = {"print_time": False, "error_on_fail": False}
         if self.cfg.build == "mapped":
-            opts.update(grad_f=mapped.grad_f, jac_g=mapped.jac_g, hess_lag=mapped.hess_lag)
+            self._nlp_opts.update(grad_f=mapped.grad_f, jac_g=mapped.jac_g, hess_lag=mapped.hess_lag)
         elif self.cfg.build == "sx":
-            opts["expand"] = True
-        with casadi_errors():
-            self.solver = ca.nlpsol("mintime", "ipopt", nlp, opts)
+            self._nlp_opts["expand"] = True
+        self._solvers: dict[str, ca.Function] = {}
+        self.solver = self.solver_with({})
+
+    def solver_with(self, ipopt: dict) -> ca.Function:
+        """The IPOPT solver of this NLP with ``ipopt`` over the configured options (built once per set)."""
+        opts = {**self.cfg.ipopt_options(), **ipopt}
+        key = repr(sorted(opts.items()))
+        if key not in self._solvers:
+            with casadi_errors():
+                self._solvers[key] = ca.nlpsol("mintime", "ipopt", self._nlp, {**self._nlp_opts, "ipopt": opts})
+        return self._solvers[key]
+
+    def violation(self, w: np.ndarray) -> float:
+        """Largest constraint violation of ``w`` (clipped to the bounds), in the NLP's scaled rows."""
+        g = np.asarray(self.g_fn(np.clip(w, self.lbx, self.ubx))).ravel()
+        return float(np.max(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0), initial=0.0))
 
     def _bounds(self, n_lo, n_hi):
         n = self.grid.n
@@ -311,7 +335,9 @@ class Transcription:
         self.lbx, self.ubx = lbx.ravel(), ubx.ravel()
 
     # ------------------------------------------------------------------ solve
-    def solve(self, w0: np.ndarray, lam_x0=None, lam_g0=None) -> NlpSolution:
+    def solve(self, w0: np.ndarray, lam_x0=None, lam_g0=None, ipopt: dict | None = None) -> NlpSolution:
+        """IPOPT from ``w0`` (clipped to the bounds); ``ipopt`` overrides options for this solve."""
+        solver = self.solver_with(ipopt) if ipopt else self.solver
         w0 = np.clip(w0, self.lbx, self.ubx)
         args = dict(x0=w0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         if lam_x0 is not None:
@@ -320,9 +346,9 @@ class Transcription:
             args["lam_g0"] = lam_g0
         t0 = time.perf_counter()
         with casadi_errors():
-            sol = self.solver(**args)
+            sol = solver(**args)
         wall = time.perf_counter() - t0
-        st = self.solver.stats()
+        st = solver.stats()
         w = np.asarray(sol["x"]).ravel()
         x, u, xc = self.unpack(w)
         evals = sum(float(v) for k, v in st.items() if k.startswith("t_wall_nlp_"))

@@ -3,34 +3,44 @@
 ``geometry`` (the study's setting): n(s) and ξ(s) from the seed line, every other state and
 control from a constant-speed guess (v = v_guess, β = ω_z = 0, controls 0) — with the
 centerline this is exactly the reference implementation's default initial point.
-``full``: every state and control consistent with the seed line: v from the ``qss`` speed
-profile on it (with μ scaled to the model's steady-state grip, see :func:`model_grip`), ω_z = v·κ_line, slip angles from the axle loads' share of m·v²·κ_line (inverse
-magic formula), δ and β from the steady-state kinematics, F_drive/F_brake from the
-longitudinal acceleration plus drag and rolling resistance, γ_y from the lateral acceleration.
+``full``: every state and control consistent with the seed line. v(s) is the speed profile
+the model's own tyres allow on the line (:mod:`racebench.qss_axles`: per-axle grip with load
+sensitivity and lateral load transfer, drive/brake shares, power, drag), driven at
+:data:`GRIP_SHARE` of that grip: a seed faster than the car can go violates the friction circles
+and costs IPOPT far more than one a little slower (docs/seeds.md). Then ω_z = v·κ_line, slip
+angles from the axle loads' share of m·v²·κ_line (inverse magic formula), δ and β from the
+steady-state kinematics, one signed longitudinal force per interval (drive or brake, never both)
+from the acceleration plus drag and rolling resistance, and γ_y from the lateral acceleration
+at every collocation point.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from functools import lru_cache
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from racebench.mintime.model import NU, NX, steady_state_speed
+from racebench.mintime.model import NU, NX
 from racebench.mintime.nlp import Grid, NlpSolution
-from racebench.qss import speed_profile
+from racebench.qss_axles import speed_profile
 from racebench.raceline import Raceline
 from racebench.vehicle import G_MPS2, Tyre, Vehicle
 
 
+GRIP_SHARE = 0.7
+"""Share of the tyres' grip the full seed's speed profile uses (docs/seeds.md)."""
+
+
 @dataclass
 class InitialPoint:
-    """Physical states at the grid points (N, NX), controls (N, NU), collocation states (N, d, NX)."""
+    """Physical states at the grid points (N, NX), controls (N, NU), collocation states (N, d, NX)
+    and, where known, the load transfer γ_y at the collocation points (N, d)."""
 
     x: np.ndarray
     u: np.ndarray
     xc: np.ndarray
+    gamma_c: np.ndarray | None = None
 
 
 def _periodic(s_m, values, length_m) -> CubicSpline:
@@ -52,9 +62,9 @@ def _line_geometry(grid: Grid, d_m: np.ndarray):
     return n.reshape(shape), chi.reshape(shape), s_all
 
 
-def _assemble(per_point: np.ndarray, u: np.ndarray) -> InitialPoint:
+def _assemble(per_point: np.ndarray, u: np.ndarray, gamma_c: np.ndarray | None = None) -> InitialPoint:
     """(N, d+1, NX) → grid states and collocation states."""
-    return InitialPoint(x=per_point[:, 0, :].copy(), u=u, xc=per_point[:, 1:, :].copy())
+    return InitialPoint(x=per_point[:, 0, :].copy(), u=u, xc=per_point[:, 1:, :].copy(), gamma_c=gamma_c)
 
 
 def geometry_seed(grid: Grid, line: Raceline, veh: Vehicle, v_guess_mps: float) -> InitialPoint:
@@ -76,30 +86,12 @@ def inverse_slip_angle(force_ratio: np.ndarray, tyre: Tyre) -> np.ndarray:
     return np.sign(force_ratio) * np.interp(r, ratio[:peak + 1], alpha[:peak + 1])
 
 
-@lru_cache(maxsize=16)
-def model_grip(veh: Vehicle) -> Vehicle:
-    """``veh`` with μ scaled to the double-track model's steady-state grip.
-
-    ``qss`` treats the car as a point mass that can use μ·F_z; the model's tyres deliver less
-    (load sensitivity, load transfer, the drag of the slip angles). Scaling μ by the model's
-    steady-state a_y / (μ·g) at half the top speed (aero off) keeps the seed's speeds feasible.
-    """
-    bare = veh.with_aero()
-    radius = (0.5 * veh.v_max_mps) ** 2 / (veh.mu * G_MPS2)
-    try:
-        v = steady_state_speed(bare, radius)
-    except ValueError:
-        return veh
-    ratio = min(v**2 / radius / (veh.mu * G_MPS2), 1.0)
-    return replace(veh, mu=veh.mu * ratio)
-
-
-def full_seed(grid: Grid, line: Raceline, veh: Vehicle) -> InitialPoint:
+def full_seed(grid: Grid, line: Raceline, veh: Vehicle, grip_share: float = GRIP_SHARE) -> InitialPoint:
     trk = grid.track
     n, chi, s_all = _line_geometry(grid, line.d_m)
     shape = n.shape
     n, chi = n.ravel(), chi.ravel()
-    v_grid, a_grid = speed_profile(line.kappa_radpm, line.ds_m, model_grip(veh))
+    v_grid, a_grid = speed_profile(line.kappa_radpm, line.ds_m, replace(veh, mu=veh.mu * grip_share))
     s_w = trk.wrap(s_all.ravel())
     v = np.maximum(trk.interp(v_grid, s_w), 1.0)
     ax = trk.interp(a_grid, s_w)
@@ -122,13 +114,17 @@ def full_seed(grid: Grid, line: Raceline, veh: Vehicle) -> InitialPoint:
     pts = np.stack([v, beta, omega, n, xi], axis=-1).reshape(shape + (NX,))
     # controls: interval averages of the point values
     f_long = m * ax + veh.drag_coeff_kgpm * v**2 + veh.rolling_resistance * m * G_MPS2
-    f_drive = np.clip(f_long, 0.0, np.minimum(veh.drive_force_max_n, veh.power_max_w / v))
-    f_brake = np.clip(f_long, -veh.brake_force_max_n, 0.0)
     t_mean = 0.5 * (veh.track_width_front_m + veh.track_width_rear_m)
-    gamma = m * ay * veh.cog_height_m / t_mean
-    per_point = np.stack([delta, f_drive, f_brake, gamma], axis=-1).reshape(shape + (NU,))
-    u = per_point.mean(axis=1)
-    return _assemble(pts, u)
+    gamma = (m * ay * veh.cog_height_m / t_mean).reshape(shape)
+    # controls are constant on an interval: the mean steering and one signed force, split
+    # into drive or brake afterwards (an average of the two would overlap the pedals)
+    delta_k = delta.reshape(shape).mean(axis=1)
+    f_k = f_long.reshape(shape).mean(axis=1)
+    v_k = v.reshape(shape)[:, 0]
+    f_drive = np.clip(f_k, 0.0, np.minimum(veh.drive_force_max_n, veh.power_max_w / v_k))
+    f_brake = np.clip(f_k, -veh.brake_force_max_n, 0.0)
+    u = np.stack([delta_k, f_drive, f_brake, gamma.mean(axis=1)], axis=-1)
+    return _assemble(pts, u, gamma_c=gamma[:, 1:].copy())
 
 
 def from_solution(coarse: NlpSolution, coarse_grid: Grid, grid: Grid) -> InitialPoint:

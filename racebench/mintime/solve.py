@@ -25,6 +25,10 @@ class MintimeRun:
     line: Raceline
     timings_s: dict = field(default_factory=dict)
     coarse: NlpSolution | None = None
+    initial_violation: float = float("nan")
+    """Largest scaled constraint violation of the fine solve's initial point."""
+    start_mu_init: float = float("nan")
+    """The barrier parameter IPOPT started the fine solve with."""
 
 
 def solver_track(track: Track, step_m: float) -> Track:
@@ -48,6 +52,29 @@ def initial_point(tr: Transcription, line: Raceline, cfg: MintimeConfig) -> Init
     return geometry_seed(tr.grid, line, tr.vehicle, cfg.v_guess_mps)
 
 
+NEAR_SOLUTION = 1e-3
+"""Largest scaled constraint violation of an initial point treated as (nearly) a solution."""
+CONSISTENT = 1.0
+"""Largest violation of a full seed that still gets the moderate start (docs/seeds.md)."""
+
+
+def barrier_start(violation: float, cfg: MintimeConfig) -> dict | None:
+    """IPOPT's start for a full seed of this constraint violation (None: the configured one).
+
+    A point that satisfies the constraints deserves a small barrier parameter and bound push
+    (IPOPT's default start pushes it away from the bounds the optimum sits on); an inconsistent
+    one does not (a small barrier start with a violating point is slower than the default).
+    Options given as ``ipopt.*`` win.
+    """
+    if violation <= NEAR_SOLUTION:
+        mu, push = 1e-5, 1e-6
+    elif violation <= CONSISTENT:
+        mu, push = cfg.warm_mu_init, cfg.warm_bound_push
+    else:
+        return None
+    return {"mu_init": mu, "bound_push": push, "bound_frac": push, **cfg.ipopt}
+
+
 def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> MintimeRun:
     """Solve on ``cfg.step_m`` from ``seed`` (through a coarse pass when ``cfg.coarse_step_m``)."""
     timings = {"build": 0.0, "seed": 0.0, "ipopt": 0.0, "function_evals": 0.0}
@@ -61,7 +88,7 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> Minti
         t0 = time.perf_counter()
         cinit = initial_point(ctr, seed_on(ctrack, seed), ccfg)
         timings["seed"] += time.perf_counter() - t0
-        coarse_sol = ctr.solve(ctr.pack(cinit.x, cinit.u, cinit.xc))
+        coarse_sol = ctr.solve(ctr.pack(cinit.x, cinit.u, cinit.xc, cinit.gamma_c))
         timings["coarse_ipopt"] = coarse_sol.timings_s["ipopt"]
         timings["ipopt"] += coarse_sol.timings_s["ipopt"]
         timings["function_evals"] += coarse_sol.timings_s["function_evals"]
@@ -78,9 +105,11 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> Minti
     t0 = time.perf_counter()
     line = seed_on(track, seed)
     init = warm if warm is not None else initial_point(tr, line, cfg)
-    w0 = tr.pack(init.x, init.u, init.xc)
+    w0 = tr.pack(init.x, init.u, init.xc, init.gamma_c)
+    violation = tr.violation(w0)
+    start = barrier_start(violation, cfg) if warm is None and cfg.seed == "full" and cfg.start == "auto" else None
     timings["seed"] += time.perf_counter() - t0
-    sol = tr.solve(w0)
+    sol = tr.solve(w0, ipopt=start)
     timings["ipopt"] += sol.timings_s["ipopt"]
     timings["function_evals"] += sol.timings_s["function_evals"]
     timings["ipopt_without_evals"] = timings["ipopt"] - timings["function_evals"]
@@ -90,7 +119,9 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> Minti
     if coarse_sol is not None:  # one convergence history: the coarse pass first (stage 0)
         sol.history = ([{**h, "stage": 0.0} for h in coarse_sol.history]
                        + [{**h, "stage": 1.0} for h in sol.history])
-    return MintimeRun(solution=sol, transcription=tr, line=out_line, timings_s=timings, coarse=coarse_sol)
+    mu0 = (start or {}).get("mu_init", fine_cfg.ipopt_options()["mu_init"])
+    return MintimeRun(solution=sol, transcription=tr, line=out_line, timings_s=timings, coarse=coarse_sol,
+                      initial_violation=violation, start_mu_init=float(mu0))
 
 
 def optimized_line(tr: Transcription, sol: NlpSolution) -> Raceline:

@@ -5,8 +5,14 @@ import pytest
 
 from racebench.mintime.collocation import legendre
 from racebench.mintime.nlp import Grid, NlpSolution
-from racebench.mintime.seed import from_solution, full_seed, geometry_seed, inverse_slip_angle
+from dataclasses import replace
+
+from racebench.mintime.config import config_from_values, OPTIONS
+from racebench.mintime.seed import GRIP_SHARE, from_solution, full_seed, geometry_seed, inverse_slip_angle
+from racebench.mintime.solve import barrier_start
+from racebench.options import defaults
 from racebench.qss import speed_profile
+from racebench.qss_axles import cornering_speed_limit
 from racebench.raceline import Raceline
 from tests.mintime.helpers import circle
 
@@ -37,7 +43,9 @@ def test_full_seed_on_a_circle_is_steady_cornering(tum_racecar):
     assert np.ptp(v) < 5e-3 * v.mean()  # QSS itself dips where it starts its passes
     assert np.allclose(init.x[:, 2], v * line.kappa_radpm)  # ω = v κ
     assert np.allclose(init.x[:, 4], -init.x[:, 1], atol=1e-9)  # ξ + β = 0 on the reference line
-    # no faster than the (point-mass) QSS speed; steering between kinematic angle and the lock
+    # the axle-limited steady-state speed at GRIP_SHARE of the grip, no faster than the point mass
+    v_axles = cornering_speed_limit(line.kappa_radpm[:1], replace(tum_racecar, mu=tum_racecar.mu * GRIP_SHARE))[0]
+    assert np.median(v) == pytest.approx(v_axles, rel=1e-6)
     v_qss, _ = speed_profile(line.kappa_radpm, line.ds_m, tum_racecar)
     assert np.all(v <= v_qss + 1e-9)
     delta = init.u[:, 0]
@@ -50,6 +58,27 @@ def test_full_seed_on_a_circle_is_steady_cornering(tum_racecar):
     t_mean = 0.5 * (tum_racecar.track_width_front_m + tum_racecar.track_width_rear_m)
     expected_gamma = m * v**2 * line.kappa_radpm * tum_racecar.cog_height_m / t_mean
     assert np.median(init.u[:, 3]) == pytest.approx(np.median(expected_gamma), rel=1e-3)
+    assert init.gamma_c.shape == (track.n_points, 3)
+    assert np.median(init.gamma_c) == pytest.approx(np.median(expected_gamma), rel=1e-3)
+
+
+def test_full_seed_never_drives_and_brakes_at_once(tum_racecar):
+    """Controls are constant per interval: one signed force, so no pedal overlap anywhere."""
+    track = circle(60.0, 8.0, 3.0)
+    s = track.s_m
+    line = Raceline(track, 5.0 * np.sin(2 * np.pi * s / track.length_m * 4))  # speeds up and brakes 4 times
+    init = full_seed(Grid(track, legendre(3)), line, tum_racecar)
+    assert np.any(init.u[:, 1] > 0) and np.any(init.u[:, 2] < 0)
+    assert np.all(init.u[:, 1] * init.u[:, 2] == 0.0)
+
+
+def test_the_barrier_start_follows_the_seeds_violation(tum_racecar):
+    cfg = config_from_values(defaults(OPTIONS), tum_racecar)
+    assert barrier_start(1e-6, cfg) == {"mu_init": 1e-5, "bound_push": 1e-6, "bound_frac": 1e-6}
+    assert barrier_start(0.5, cfg)["mu_init"] == cfg.warm_mu_init
+    assert barrier_start(4.0, cfg) is None  # an inconsistent point keeps IPOPT's default start
+    given = replace(cfg, ipopt={"bound_push": 0.01})
+    assert barrier_start(1e-6, given)["bound_push"] == 0.01  # ipopt.* given by the user wins
 
 
 def test_inverse_slip_angle_inverts_the_magic_formula(tum_racecar):
