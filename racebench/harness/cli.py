@@ -209,6 +209,10 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
         vehicles, seed_mode = values.get("vehicles", vehicles), values.get("seed_mode", seed_mode)
         workers = values.get("workers", workers) if executor_name in ("auto", "local") else workers
     reg = registry()
+    if preset and "seed_mode" in PRESETS[preset] and seed_mode == PRESETS[preset]["seed_mode"]:
+        chosen = list(reg.solvers) if solvers == "all" else [s for s in split_names(solvers) if s in reg.solvers]
+        if not any(o.name == "seed" for s in chosen for o in getattr(reg.solvers[s], "options", ())):
+            seed_mode = None  # the preset's seed modes, and no chosen solver has seed modes
     for name, why in reg.failed.items():
         console.print(f"[yellow]plugin '{escape(name)}' failed to load and is left out:[/] {escape(why)}", highlight=False)
     args = dict(inits=inits, solvers=solvers, tracks=tracks, vehicles=vehicles, step_m=step_m, repeat=repeat,

@@ -235,3 +235,15 @@ def test_gt_lines_are_built_on_first_use(tmp_path):
     assert run_json(tmp_path, "gt").status.tolist() == ["ok"]
     again = bench("run", "--init", "gt", "--track", "tum:Spielberg", "--out", str(tmp_path), "--name", "gt2")
     assert again.exit_code == 0 and "notice" not in again.output
+
+
+def test_a_preset_fills_only_what_is_not_given(tmp_path):
+    import json
+
+    res = bench("run", "--preset", "study", "--track", "builtin:hairpin", "--init", "cl", "--solver", "qss",
+                "--workers", "1", "--out", str(tmp_path), "--name", "p")
+    assert res.exit_code == 0, res.output
+    command = json.loads((tmp_path / "p" / "plan.json").read_text())["command"]
+    assert (command["tracks"], command["inits"], command["solvers"]) == ("builtin:hairpin", "cl", "qss")
+    assert command["vehicles"] == "f1"  # from the preset
+    assert "seed" not in command["options"]  # the preset's seed modes, and qss has none
