@@ -159,3 +159,79 @@ def _closed(points: np.ndarray, mask: np.ndarray):
     else:
         points = points[mask]
     return points[:, 0], points[:, 1]
+
+
+def plot_boxes(groups: dict[str, "np.ndarray"], path: Path | str, ylabel: str, title: str = "") -> Path:
+    """One box per group (``{label: values over tracks}``), the values themselves drawn on top."""
+    path = Path(path)
+    labels = list(groups)
+    fig, ax = plt.subplots(figsize=(max(5.0, 1.1 * len(labels) + 2), 4.2))
+    data = [np.asarray(groups[k], float)[np.isfinite(np.asarray(groups[k], float))] for k in labels]
+    box = ax.boxplot(data, patch_artist=True, showmeans=True)
+    ax.set_xticks(range(1, len(labels) + 1), labels, rotation=20, ha="right", fontsize=8)
+    for patch, label in zip(box["boxes"], labels):
+        patch.set_facecolor(seed_color(label))
+        patch.set_alpha(0.35)
+    for i, values in enumerate(data, start=1):
+        ax.plot(np.full(len(values), i) + np.linspace(-0.08, 0.08, len(values)) if len(values) > 1
+                else np.full(len(values), i), values, "k.", ms=4)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def plot_lines_speed(panels: dict[str, dict], path: Path | str, title: str = "",
+                     borders: tuple[np.ndarray, np.ndarray] | None = None) -> Path:
+    """One panel per seed: its seed line (dashed) and the optimum it led to, coloured by speed.
+
+    ``panels``: ``{label: {"seed": (x, y) or None, "line": (x, y), "v_mps": v}}``; ``borders``: the
+    track's (left, right) border points, drawn where given. The colour scale is shared."""
+    from matplotlib.collections import LineCollection
+
+    path = Path(path)
+    n = len(panels)
+    cols = min(n, 2)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 5.5 * rows), squeeze=False)
+    speeds = [np.asarray(p["v_mps"], float) * 3.6 for p in panels.values() if p.get("v_mps") is not None]
+    lo = min(float(v.min()) for v in speeds) if speeds else 0.0
+    hi = max(float(v.max()) for v in speeds) if speeds else 1.0
+    norm = plt.Normalize(lo, hi if hi > lo else lo + 1.0)
+    mappable = None
+    for ax, (label, p) in zip(axes.flat, panels.items()):
+        if borders is not None:
+            for b in borders:
+                ax.plot(*np.vstack([b, b[:1]]).T, color="0.3", lw=0.7)
+        if p.get("seed") is not None:
+            sx, sy = p["seed"]
+            ax.plot(np.r_[sx, sx[:1]], np.r_[sy, sy[:1]], "--", color=seed_color(label), lw=1.0, label=f"{label} seed")
+        x, y = (np.asarray(a, float) for a in p["line"])
+        if p.get("v_mps") is not None:
+            pts = np.column_stack([np.r_[x, x[:1]], np.r_[y, y[:1]]])
+            segs = np.stack([pts[:-1], pts[1:]], axis=1)
+            lc = LineCollection(segs, cmap="viridis", norm=norm, lw=2.0)
+            lc.set_array(np.asarray(p["v_mps"], float) * 3.6)
+            mappable = ax.add_collection(lc)
+        else:
+            ax.plot(np.r_[x, x[:1]], np.r_[y, y[:1]], color="k", lw=1.5)
+        ax.plot([], [], color="tab:green", lw=2.0, label="optimum (speed colour)")
+        ax.set_aspect("equal")
+        ax.autoscale_view()
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.legend(loc="best", fontsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    if mappable is not None:
+        fig.colorbar(mappable, ax=axes.ravel().tolist(), shrink=0.8, label="v [km/h]")
+    fig.suptitle(title)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
