@@ -330,89 +330,41 @@ def summary_table(records) -> Table:
 # ---------------------------------------------------------------------------- report
 @main.command()
 @click.argument("run_dir", required=False, type=click.Path(file_okay=False, path_type=Path))
-@click.option("--baseline", default="cl", show_default=True, help="Initializer the others are compared with.")
-@click.option("--plots/--no-plots", default=True, show_default=True, help="Write speed and convergence PNGs.")
-def report(run_dir, baseline, plots):
-    """Statistics of a run: mean ± std per seed and solver, paired tests against the baseline seed.
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Report folder (default: RUN_DIR/report/).")
+@click.option("--baseline", default="cl", show_default=True,
+              help="Initializer the others are compared with (its geometry seed is the reference row).")
+@click.option("--plots/--no-plots", default=True, show_default=True,
+              help="Write the PNGs (convergence, box plots, lines with speed, speed profiles).")
+def report(run_dir, out_dir, baseline, plots):
+    """The study's tables from a run's stored results: Table II (iterations, times, lap time, success,
+    worst case, paired tests against CL and MC), Table I (seed lines against the expert line), PNGs,
+    report.md and tables.tex. Nothing is solved again; the same files give the same report.
 
-    RUN_DIR defaults to the latest run under results/. PNGs go into RUN_DIR/plots/.
+    RUN_DIR defaults to the latest run under results/; the report goes to RUN_DIR/report/.
     """
-    import pandas as pd
-
-    from racebench.harness.stats import paired_tests, summarize
+    from racebench.harness.report import build_report, rich_tables, write_report
 
     run_dir = run_dir or (Path("results") / (_latest_run(Path("results")) or ""))
-    store = ResultStore(run_dir)
-    frame = pd.DataFrame(store.rows())
-    if frame.empty:
+    rows = ResultStore(run_dir).rows()
+    if not rows:
         raise RacebenchError(f"{run_dir}: no runs recorded")
-    counts = frame.status.value_counts()
+    counts = {}
+    for r in rows:
+        counts[r.get("status")] = counts.get(r.get("status"), 0) + 1
     if not counts.get("ok", 0):
         console.print(f"{run_dir}: " + ", ".join(f"{n} {s}" for s, n in counts.items())
                       + "; no ok runs, so nothing to compare")
         return
-    for col, what in (("machine", "hosts"), ("workers", "worker counts")):
-        values = frame.loc[frame.status == "ok", col].dropna().unique() if col in frame else []
-        if len(values) > 1:
-            console.print(f"[yellow]warning:[/] the timings mix {what} ({', '.join(map(str, values))}): "
-                          f"compare times only within one", highlight=False)
-    summary = summarize(frame)
-    table = Table(title=f"{run_dir}: mean ± std over ok runs", title_justify="left")
-    for col in ["solver", "vehicle", "init", "ok", "failed", "skipped", "iterations", "solve [s]", "lap [s]"]:
-        table.add_column(col, no_wrap=True)
-    for _, r in summary.iterrows():
-        def pm(metric, fmt):
-            m, s = r.get(f"{metric}_mean"), r.get(f"{metric}_std")
-            return "" if m is None or m != m else f"{m:{fmt}} ± {0 if s != s else s:{fmt}}"
-        table.add_row(r.solver, r.vehicle, r.initializer, *(str(int(r.get(k, 0) or 0)) for k in ("ok", "failed", "skipped")),
-                      pm("iterations", ".1f"), pm("solve_time_s", ".3f"), pm("lap_time_s", ".3f"))
-    console.print(table)
-    for metric in ("iterations", "solve_time_s", "lap_time_s"):
-        tests = paired_tests(frame, metric, baseline)
-        if tests.empty:
-            continue
-        t = Table(title=f"{metric}: paired against '{baseline}' (one pair per track, within solver, its "
-                        f"options, vehicle and grid step)", title_justify="left")
-        for col in ["solver", "options", "vehicle", "step", "init", "pairs", baseline, "init mean", "change",
-                    "p (Wilcoxon)", "p (t-test)"]:
-            t.add_column(col, no_wrap=True)
-        for _, r in tests.iterrows():
-            opts = "" if r.solver_options in ("", "{}") else r.solver_options
-            t.add_row(r.solver, escape(opts), r.vehicle, _cell(r.step_m, "g"), r.initializer, str(r.pairs),
-                      f"{r.mean_baseline:.4g}", f"{r['mean']:.4g}", f"{100 * r.rel_change:+.1f} %",
-                      _cell(r.p_wilcoxon, ".3g"), _cell(r.p_ttest, ".3g"))
-        console.print(t)
-    if plots:
-        written = write_run_plots(store, frame)
-        console.print(f"{len(written)} plots → {run_dir / 'plots'}")
-
-
-def write_run_plots(store: ResultStore, frame) -> list[Path]:
-    """Per track and solver: speed profiles of every seed, and IPOPT convergence where recorded."""
-    import pandas as pd
-
-    from racebench.harness.plots import plot_convergence, plot_speed_profiles
-
-    out = []
-    ok = frame[(frame.status == "ok")]
-    for (track, solver, vehicle), block in ok.groupby(["track", "solver", "vehicle"]):
-        stem = f"{track}-{solver}-{vehicle}".replace(":", "-").replace("/", "_")
-        profiles, histories = {}, {}
-        for _, r in block.drop_duplicates("initializer").iterrows():
-            line = store.line(r.run_key)
-            if "vx_mps" in line:
-                profiles[f"{r.initializer} ({r.lap_time_s:.3f} s)"] = (line.s_m, line.vx_mps)
-            hist = r.get("history_file")
-            if isinstance(hist, str):
-                histories[r.initializer] = pd.read_parquet(store.root / hist)
-        if profiles:
-            out.append(plot_speed_profiles(profiles, store.root / "plots" / f"speed-{stem}.png",
-                                           title=f"{track} · {solver} · {vehicle}"))
-        if histories:
-            out.append(plot_convergence(histories, store.root / "plots" / f"convergence-{stem}.png",
-                                        title=f"{track} · {solver} · {vehicle}",
-                                        iteration="IQP iteration" if solver == "mincurv" else "IPOPT iteration"))
-    return out
+    with console.status("reading the run and drawing the figures" if plots else "reading the run"):
+        rep = build_report(run_dir, out_dir, baseline=baseline, plots=plots)
+    for warning in rep.warnings:
+        console.print(f"[yellow]warning:[/] {escape(warning)}", highlight=False)
+    for table in rich_tables(rep):
+        console.print(table)
+    written = write_report(rep)
+    console.print(f"report → {written[0]}, {written[1].name}" + (f"; {len(rep.plots)} plots → {rep.out / 'plots'}"
+                                                                 if rep.plots else ""))
 
 
 # ---------------------------------------------------------------------------- show

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pandas as pd
 from scipy import stats
@@ -134,8 +136,10 @@ def pair_test(values: pd.Series, reference: pd.Series) -> dict:
     out.update(mean=a.mean(), mean_ref=b.mean(), mean_diff=diff.mean(),
                rel_change=diff.mean() / b.mean() if b.mean() else np.nan)
     if int((diff != 0).sum()) >= 2:
-        out["p_wilcoxon"] = float(stats.wilcoxon(a, b).pvalue)
-        out["p_ttest"] = float(stats.ttest_rel(a, b).pvalue)
+        with warnings.catch_warnings():  # equal differences on every track: scipy warns, the answer stands
+            warnings.simplefilter("ignore", RuntimeWarning)
+            out["p_wilcoxon"] = float(stats.wilcoxon(a, b).pvalue)
+            out["p_ttest"] = float(stats.ttest_rel(a, b).pvalue)
     return out
 
 
