@@ -87,10 +87,15 @@ def test_report_prints_statistics_and_writes_plots(tmp_path):
     assert res.exit_code == 0, res.output
     rep = bench("report", str(tmp_path / "rep"))
     assert rep.exit_code == 0, rep.output
-    assert "mean ± std" in rep.output and "paired against 'cl'" in rep.output
-    pngs = sorted(p.name for p in (tmp_path / "rep" / "plots").glob("*.png"))
-    assert pngs == ["speed-builtin-chicane-qss-f1.png", "speed-builtin-hairpin-qss-f1.png",
-                    "speed-builtin-sweepers-qss-f1.png"]
+    assert "mean ± std" in rep.output and "paired against 'cl'" in rep.output and "theirs" in rep.output
+    folder = tmp_path / "rep" / "report"
+    assert (folder / "report.md").is_file() and (folder / "tables.tex").is_file()
+    pngs = sorted(p.name for p in (folder / "plots").glob("*.png"))
+    assert {"speed-builtin-chicane-qss-f1.png", "speed-builtin-hairpin-qss-f1.png",
+            "speed-builtin-sweepers-qss-f1.png"} <= set(pngs), pngs
+    other = bench("report", str(tmp_path / "rep"), "--out", str(tmp_path / "elsewhere"), "--no-plots")
+    assert other.exit_code == 0 and (tmp_path / "elsewhere" / "report.md").is_file()
+    assert not (tmp_path / "elsewhere" / "plots").exists()
 
 
 def run_json(tmp_path, name):
