@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
 import pandas as pd
 
 from racebench.harness import stats
@@ -32,6 +31,12 @@ STUDY_TABLE_I = {"cl": ((3.07, 0.61), (2.57, 0.55)), "mc": ((3.12, 0.72), (2.57,
                  "f1nn": ((3.02, 0.69), (2.45, 0.63))}
 """The study's published Table I: (RMSE, MAE) [m] of the seed lines against the expert line, mean ± std."""
 NAMES = {"cl": "CL", "mc": "MC", "f1nn": "F1-NN", "gt": "GT"}
+ORDER = ["cl", "mc", "f1nn", "gt"]
+"""The study's row order; other initializers follow by name."""
+
+
+def _order(init: str) -> tuple:
+    return (ORDER.index(init), "") if init in ORDER else (len(ORDER), str(init))
 HELD_OUT_COLUMNS = ("seed_checkpoint", "seed_fold")
 """Row columns that say which checkpoint made a learned line (f1nn: the fold that held the track out)."""
 METRIC_LABELS = {"iterations": "iterations", "solve_time_s": "opt. time [s]", "init_time_s": "gen. time [s]",
@@ -202,8 +207,8 @@ def _pm(mean, std, fmt: str) -> str:
     return f"{mean:{fmt}} ± {_num(std, fmt)}" if not pd.isna(std) else f"{mean:{fmt}}"
 
 
-def _pct(value) -> str:
-    return "–" if value is None or pd.isna(value) else f"{100 * value:+.1f} %"
+def _pct(value, digits: int = 1) -> str:
+    return "–" if value is None or pd.isna(value) else f"{100 * value:+.{digits}f} %"
 
 
 def _name(init: str) -> str:
@@ -223,7 +228,8 @@ def table2_rows(rep: Report) -> list[dict]:
     marks = rep.markers()
     out = []
     base = rep.baseline
-    for _, r in rep.table2.iterrows():
+    one_mode = rep.table2.seed_mode.nunique() <= 1
+    for _, r in _ordered(rep.table2).iterrows():
         cells = {"solver": r.solver, "vehicle": r.vehicle, "grid [m]": _num(r.grid_m, "g"), "setting": _setting(r),
                  "seed mode": _mode(r), "init": _name(r.initializer),
                  "success": f"{r.ok}/{r.planned}" + (f" ({100 * r.success_rate:.0f} %)" if r.planned else "")}
@@ -234,11 +240,23 @@ def table2_rows(rep: Report) -> list[dict]:
             cells[METRIC_LABELS[m]] = _pm(r[f"{m}_mean"], r[f"{m}_std"], METRIC_FORMATS[m]) + (f" {mark}" if mark else "")
         cells["worst iter."] = _num(r.get("iterations_max"), ".0f")
         cells["worst total [s]"] = _num(r.get("total_time_s_max"), ".2f")
-        for m, short in (("iterations", "iter."), ("total_time_s", "total")):
-            cells[f"Δ{short} vs {_name(base)} geometry"] = _pct(r.get(f"rel_{m}_vs_{base}_geometry"))
-            cells[f"Δ{short} vs {_name(base)} same mode"] = _pct(r.get(f"rel_{m}_vs_{base}"))
+        for m, short, digits in (("iterations", "iter.", 1), ("total_time_s", "total", 1), ("lap_time_s", "lap", 2)):
+            if one_mode:  # one seed mode: the two references are one
+                cells[f"Δ{short} vs {_name(base)}"] = _pct(r.get(f"rel_{m}_vs_{base}"), digits)
+                continue
+            cells[f"Δ{short} vs {_name(base)} geometry"] = _pct(r.get(f"rel_{m}_vs_{base}_geometry"), digits)
+            cells[f"Δ{short} vs {_name(base)} same mode"] = _pct(r.get(f"rel_{m}_vs_{base}"), digits)
         out.append(cells)
     return out
+
+
+def _ordered(table: pd.DataFrame) -> pd.DataFrame:
+    """Rows in the study's order of seeds within each group (a stable, deterministic order)."""
+    if table.empty:
+        return table
+    keys = [c for c in ("solver", "vehicle", "grid_m", "setting", "seed_mode") if c in table]
+    rank = table.initializer.map(lambda i: _order(i))
+    return table.assign(_rank=rank).sort_values(keys + ["_rank"], kind="stable").drop(columns="_rank")
 
 
 def _drop_constant(rows: list[dict], cols=("solver", "vehicle", "grid [m]", "setting")) -> tuple[list[dict], dict]:
@@ -251,11 +269,13 @@ def significance_rows(rep: Report) -> list[dict]:
     """The p-values behind the markers (and against the baseline's geometry seed)."""
     out = []
     base = rep.baseline
-    for _, r in rep.table2.iterrows():
+    one_mode = rep.table2.seed_mode.nunique() <= 1
+    refs = (*rep.references, *(() if one_mode else (f"{base}_geometry",)))
+    for _, r in _ordered(rep.table2).iterrows():
         for m in ("iterations", "total_time_s", "solve_time_s", "lap_time_s"):
             cells = {"solver": r.solver, "seed mode": _mode(r), "init": _name(r.initializer), "metric": METRIC_LABELS[m]}
             any_p = False
-            for ref in (*rep.references, f"{base}_geometry"):
+            for ref in refs:
                 label = f"{_name(ref)} same mode" if ref != f"{base}_geometry" else f"{_name(base)} geometry"
                 w, t = r.get(f"p_wilcoxon_{m}_vs_{ref}"), r.get(f"p_ttest_{m}_vs_{ref}")
                 any_p |= not (pd.isna(w) and pd.isna(t))
@@ -267,7 +287,7 @@ def significance_rows(rep: Report) -> list[dict]:
 
 def table1_rows(rep: Report) -> list[dict]:
     rows = []
-    for _, r in rep.table1.iterrows():
+    for _, r in rep.table1.assign(_rank=rep.table1.initializer.map(_order)).sort_values("_rank").iterrows():
         rows.append({"init": _name(r.initializer), "tracks": str(r.tracks),
                      "RMSE [m]": _pm(r.rmse_m_mean, r.rmse_m_std, ".2f"), "MAE [m]": _pm(r.mae_m_mean, r.mae_m_std, ".2f"),
                      "who": "ours"})
@@ -281,7 +301,8 @@ def per_track_rows(rep: Report) -> list[dict]:
     return [{"track": r.track, "vehicle": r.vehicle, "grid [m]": _num(r.step_m, ".4g"), "init": _name(r.initializer),
              "RMSE [m]": _num(r.rmse_m, ".3f"), "MAE [m]": _num(r.mae_m, ".3f"), "expert": r.expert,
              "checkpoint (held out)": r.seed_checkpoint + (f", fold {r.seed_fold}" if r.seed_fold else "")}
-            for _, r in rep.errors.iterrows()]
+            for _, r in rep.errors.assign(_rank=rep.errors.initializer.map(_order))
+            .sort_values(["track", "vehicle", "step_m", "_rank"]).iterrows()]
 
 
 def study_rows() -> list[dict]:
@@ -289,7 +310,9 @@ def study_rows() -> list[dict]:
     for init, vals in STUDY_TABLE_II.items():
         cell = {"init": _name(init)}
         for m, (mean, std) in vals.items():
-            cell[METRIC_LABELS[m]] = "–" if mean is None else (f"{mean:g} ± {std:g}" if std is not None else f"{mean:g}")
+            fmt = ".1f" if m == "iterations" else "g"
+            cell[METRIC_LABELS[m]] = "–" if mean is None else (f"{mean:{fmt}} ± {std:{fmt}}" if std is not None
+                                                                else f"{mean:{fmt}}")
         cell["who"] = "theirs (study, published)"
         rows.append(cell)
     return rows
@@ -304,7 +327,7 @@ def legend(rep: Report) -> str:
             f"runs (a failed or non-optimal solve counts against its initializer; skipped runs are not planned). "
             f"Worst = the maximum over tracks. Δ = relative change of the mean over the tracks both have, against "
             f"{_name(rep.baseline)} with the geometry seed (the study's reference) and against "
-            f"{_name(rep.baseline)} in the same seed mode. Total = generation + optimization time.")
+            f"{_name(rep.baseline)} in the same seed mode. Total = generation + optimization time; Δlap shows whether the seeds reach the same lap time.")
 
 
 # ---------------------------------------------------------------------------- Markdown
@@ -385,9 +408,7 @@ def tex_table(rows: list[dict], caption: str, label: str) -> str:
 def latex(rep: Report) -> str:
     """Booktabs tables (``\\usepackage{booktabs}``): Table II, Table I and the per-track errors."""
     rows2, const = _drop_constant(table2_rows(rep))
-    keep = ["seed mode", "init", "success", *METRIC_LABELS.values(), "worst iter.", "worst total [s]",
-            f"Δiter. vs {_name(rep.baseline)} geometry", f"Δtotal vs {_name(rep.baseline)} geometry"]
-    rows2 = [{k: v for k, v in r.items() if k in keep or k in ("solver", "vehicle", "setting")} for r in rows2]
+    rows2 = [{k: v for k, v in r.items() if not k.endswith("same mode")} for r in rows2]  # the paper's width
     caption = ", ".join(f"{k} {v}" for k, v in const.items() if v)
     per_track = [{k: v for k, v in r.items() if k != "expert"} for r in per_track_rows(rep)]
     return "\n".join([
@@ -407,7 +428,8 @@ def rich_tables(rep: Report) -> list:
     from rich.table import Table
 
     def table(title, rows, caption=None):
-        t = Table(title=title, title_justify="left", caption=caption, caption_justify="left")
+        t = Table(title=escape(title), title_justify="left", caption=escape(caption) if caption else None,
+                  caption_justify="left")
         for col in rows[0] if rows else ["(no rows)"]:
             t.add_column(escape(col), overflow="fold")
         for r in rows:
