@@ -20,10 +20,14 @@ from racebench.harness.results import ResultStore, atomic_write_bytes
 
 STUDY = "Efficient Trajectory Optimization for Autonomous Racing via Formula-1 Data-Driven Initialization"
 STUDY_TABLE_II = {
-    "cl": {"iterations": (521.6, 149.0), "solve_time_s": (149.5, None), "init_time_s": (None, None), "lap_time_s": (85.2, None)},
-    "mc": {"iterations": (483.1, 112.1), "solve_time_s": (136.2, None), "init_time_s": (121.4, None), "lap_time_s": (85.2, None)},
-    "f1nn": {"iterations": (434.5, 103.1), "solve_time_s": (123.4, None), "init_time_s": (0.63, None), "lap_time_s": (85.2, None)},
-    "gt": {"iterations": (400.1, 67.6), "solve_time_s": (112.3, None), "init_time_s": (None, None), "lap_time_s": (85.2, None)},
+    "cl": {"iterations": (521.6, 149.0), "solve_time_s": (149.5, None), "init_time_s": (None, None),
+           "lap_time_s": (85.2, None)},
+    "mc": {"iterations": (483.1, 112.1), "solve_time_s": (136.2, None), "init_time_s": (121.4, None),
+           "lap_time_s": (85.2, None)},
+    "f1nn": {"iterations": (434.5, 103.1), "solve_time_s": (123.4, None), "init_time_s": (0.63, None),
+             "lap_time_s": (85.2, None)},
+    "gt": {"iterations": (400.1, 67.6), "solve_time_s": (112.3, None), "init_time_s": (None, None),
+           "lap_time_s": (85.2, None)},
 }
 """The study's published Table II (theirs: their machine, their solver set-up); lap times are
 "about 85.2 s" for every seed."""
@@ -327,7 +331,8 @@ def legend(rep: Report) -> str:
             f"runs (a failed or non-optimal solve counts against its initializer; skipped runs are not planned). "
             f"Worst = the maximum over tracks. Δ = relative change of the mean over the tracks both have, against "
             f"{_name(rep.baseline)} with the geometry seed (the study's reference) and against "
-            f"{_name(rep.baseline)} in the same seed mode. Total = generation + optimization time; Δlap shows whether the seeds reach the same lap time.")
+            f"{_name(rep.baseline)} in the same seed mode. Total = generation + optimization time; Δlap shows "
+            f"whether the seeds reach the same lap time.")
 
 
 # ---------------------------------------------------------------------------- Markdown

@@ -34,10 +34,14 @@ def report(tmp_path_factory):
     return rep
 
 
-def test_the_stored_run_is_small_and_complete():
+def test_the_stored_run_is_small_and_holds_a_real_failure():
     rows = stored_rows()
-    assert len(rows) == 16 and set(rows.status) == {"ok"}
+    assert len(rows) == 16 and set(rows.status) == {"ok", "failed"}
     assert {seed_mode(o) for o in rows.solver_options} == {"geometry", "full"}
+    # the mc seed on Spielberg hit the 60 s cap in the geometry mode (a fragile solve)
+    failed = rows[rows.status == "failed"]
+    assert ("tum:Spielberg", "mc", "geometry") in set(zip(failed.track, failed.initializer,
+                                                          failed.solver_options.map(seed_mode)))
     assert sum(p.stat().st_size for p in RUN.rglob("*") if p.is_file()) < 2_000_000
 
 
@@ -47,14 +51,18 @@ def test_table_ii_has_one_row_per_initializer_and_seed_mode_from_the_rows(report
     assert sorted(t2.index) == sorted((m, i) for m in ("full", "geometry") for i in ("cl", "f1nn", "gt", "mc"))
     for (mode, init), block in rows.groupby(["mode", "initializer"]):
         r = t2.loc[(mode, init)]
-        assert r.iterations_mean == pytest.approx(block.iterations.mean())
-        assert r.iterations_std == pytest.approx(block.iterations.std(ddof=1))
-        assert r.iterations_max == block.iterations.max()
-        total = block.init_time_s + block.solve_time_s
+        ok = block[(block.status == "ok") & (block.solver_status == "Solve_Succeeded")]
+        assert (r.planned, r.ok, r.failed) == (len(block), len(ok), len(block) - len(ok))
+        assert r.success_rate == pytest.approx(len(ok) / len(block))
+        assert r.iterations_mean == pytest.approx(ok.iterations.mean())
+        assert r.iterations_std == pytest.approx(ok.iterations.std(ddof=1), nan_ok=True)
+        assert r.iterations_max == ok.iterations.max()
+        total = ok.init_time_s + ok.solve_time_s
         assert r.total_time_s_mean == pytest.approx(total.mean()) and r.total_time_s_max == pytest.approx(total.max())
-        assert r.init_time_s_mean == pytest.approx(block.init_time_s.mean())
-        assert r.lap_time_s_mean == pytest.approx(block.lap_time_s.mean())
-        assert (r.planned, r.ok, r.success_rate) == (2, 2, 1.0)
+        assert r.init_time_s_mean == pytest.approx(ok.init_time_s.mean())
+        assert r.lap_time_s_mean == pytest.approx(ok.lap_time_s.mean())
+    mc = t2.loc[("geometry", "mc")]
+    assert (mc.planned, mc.ok, mc.success_rate) == (2, 1, 0.5)  # the failed solve counts against mc
     cl_geo = rows[(rows.initializer == "cl") & (rows["mode"] == "geometry")].iterations.mean()
     f1nn_full = rows[(rows.initializer == "f1nn") & (rows["mode"] == "full")].iterations.mean()
     assert t2.loc[("full", "f1nn"), "rel_iterations_vs_cl_geometry"] == pytest.approx(f1nn_full / cl_geo - 1)
@@ -81,6 +89,7 @@ def test_markdown_and_latex_hold_the_tables_and_the_study_labelled_as_theirs(rep
     t2 = report.table2.set_index(["seed_mode", "initializer"])
     cl = t2.loc[("geometry", "cl")]
     assert f"| geometry | CL | 2/2 (100 %) | {cl.iterations_mean:.1f} ± {cl.iterations_std:.1f} |" in md
+    assert "| geometry | MC | 1/2 (50 %) |" in md
     assert "## Table II" in md and "## Table I" in md and "### Per track" in md
     assert "theirs (study, published)" in md and "521.6 ± 149" in md and "| F1-NN | 434.5 ± 103.1 | 123.4 | 0.63 |" in md
     assert "† vs CL, ‡ vs MC" in md and "residual-fold" in md
@@ -113,18 +122,17 @@ def test_a_failed_solve_counts_against_its_initializer(tmp_path):
     run = tmp_path / "run"
     shutil.copytree(RUN, run)
     rows = stored_rows().sort_values("run_key")
-    victim = rows[(rows.initializer == "mc") & rows.solver_options.str.contains('"geometry"')].iloc[0]
+    cl_geo = rows[(rows.initializer == "cl") & rows.solver_options.str.contains('"geometry"')]
+    victim = cl_geo.iloc[0]
     path = run / "runs" / f"{victim.run_key}.json"
     row = json.loads(path.read_text())
-    row.update(status="failed", solver_status="Maximum_Iterations_Exceeded", message="cap")
+    row.update(solver_status="Maximum_Iterations_Exceeded")  # an ok row that is not an optimal solve
     path.write_text(json.dumps(row))
     rep = build_report(run, plots=False)
-    mc = rep.table2.set_index(["seed_mode", "initializer"]).loc[("geometry", "mc")]
-    assert (mc.planned, mc.ok, mc.failed, mc.success_rate) == (2, 1, 1, 0.5)
-    others = rows[(rows.initializer == "mc") & rows.solver_options.str.contains('"geometry"')
-                  & (rows.run_key != victim.run_key)]
-    assert mc.iterations_mean == pytest.approx(others.iterations.mean()) and np.isnan(mc.iterations_std)
-    assert "| geometry | MC | 1/2 (50 %) |" in rep.markdown
+    cl = rep.table2.set_index(["seed_mode", "initializer"]).loc[("geometry", "cl")]
+    assert (cl.planned, cl.ok, cl.failed, cl.success_rate) == (2, 1, 1, 0.5)
+    assert cl.iterations_mean == pytest.approx(cl_geo.iloc[1].iterations) and np.isnan(cl.iterations_std)
+    assert "| geometry | CL | 1/2 (50 %) |" in rep.markdown
     (run / "runs" / f"{victim.run_key}.json").unlink()
     assert any("planned runs have no row" in w for w in build_report(run, plots=False).warnings)
 
