@@ -197,7 +197,7 @@ def plot_lines_speed(panels: dict[str, dict], path: Path | str, title: str = "",
     n = len(panels)
     cols = min(n, 2)
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 5.5 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 5.0 * rows), squeeze=False, layout="constrained")
     speeds = [np.asarray(p["v_mps"], float) * 3.6 for p in panels.values() if p.get("v_mps") is not None]
     lo = min(float(v.min()) for v in speeds) if speeds else 0.0
     hi = max(float(v.max()) for v in speeds) if speeds else 1.0
@@ -209,7 +209,7 @@ def plot_lines_speed(panels: dict[str, dict], path: Path | str, title: str = "",
                 ax.plot(*np.vstack([b, b[:1]]).T, color="0.3", lw=0.7)
         if p.get("seed") is not None:
             sx, sy = p["seed"]
-            ax.plot(np.r_[sx, sx[:1]], np.r_[sy, sy[:1]], "--", color=seed_color(label), lw=1.0, label=f"{label} seed")
+            ax.plot(np.r_[sx, sx[:1]], np.r_[sy, sy[:1]], "--", color=seed_color(label), lw=1.0, label="seed line")
         x, y = (np.asarray(a, float) for a in p["line"])
         if p.get("v_mps") is not None:
             pts = np.column_stack([np.r_[x, x[:1]], np.r_[y, y[:1]]])

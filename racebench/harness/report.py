@@ -39,8 +39,16 @@ ORDER = ["cl", "mc", "f1nn", "gt"]
 """The study's row order; other initializers follow by name."""
 
 
+MODE_ORDER = ["geometry", "full"]
+"""The study's seed mode first."""
+
+
 def _order(init: str) -> tuple:
     return (ORDER.index(init), "") if init in ORDER else (len(ORDER), str(init))
+
+
+def _mode_order(mode: str) -> tuple:
+    return (MODE_ORDER.index(mode), "") if mode in MODE_ORDER else (len(MODE_ORDER), str(mode))
 HELD_OUT_COLUMNS = ("seed_checkpoint", "seed_fold")
 """Row columns that say which checkpoint made a learned line (f1nn: the fold that held the track out)."""
 METRIC_LABELS = {"iterations": "iterations", "solve_time_s": "opt. time [s]", "init_time_s": "gen. time [s]",
@@ -212,7 +220,10 @@ def _pm(mean, std, fmt: str) -> str:
 
 
 def _pct(value, digits: int = 1) -> str:
-    return "–" if value is None or pd.isna(value) else f"{100 * value:+.{digits}f} %"
+    if value is None or pd.isna(value):
+        return "–"
+    value = round(100 * value, digits) + 0.0  # no "-0.0"
+    return f"{value:+.{digits}f} %"
 
 
 def _name(init: str) -> str:
@@ -258,9 +269,9 @@ def _ordered(table: pd.DataFrame) -> pd.DataFrame:
     """Rows in the study's order of seeds within each group (a stable, deterministic order)."""
     if table.empty:
         return table
-    keys = [c for c in ("solver", "vehicle", "grid_m", "setting", "seed_mode") if c in table]
-    rank = table.initializer.map(lambda i: _order(i))
-    return table.assign(_rank=rank).sort_values(keys + ["_rank"], kind="stable").drop(columns="_rank")
+    keys = [c for c in ("solver", "vehicle", "grid_m", "setting") if c in table]
+    table = table.assign(_mode=table.seed_mode.map(_mode_order), _rank=table.initializer.map(_order))
+    return table.sort_values(keys + ["_mode", "_rank"], kind="stable").drop(columns=["_mode", "_rank"])
 
 
 def _drop_constant(rows: list[dict], cols=("solver", "vehicle", "grid [m]", "setting")) -> tuple[list[dict], dict]:
@@ -332,7 +343,8 @@ def legend(rep: Report) -> str:
             f"Worst = the maximum over tracks. Δ = relative change of the mean over the tracks both have, against "
             f"{_name(rep.baseline)} with the geometry seed (the study's reference) and against "
             f"{_name(rep.baseline)} in the same seed mode. Total = generation + optimization time; Δlap shows "
-            f"whether the seeds reach the same lap time.")
+            f"whether the seeds reach the same lap time. A seed that failed on some tracks has its means over "
+            f"fewer tracks: compare it through Δ.")
 
 
 # ---------------------------------------------------------------------------- Markdown
@@ -481,7 +493,11 @@ def write_plots(store: ResultStore, frame: pd.DataFrame, table2: pd.DataFrame, f
                 line = pd.read_parquet(store.root / r.line_file)
                 if "vx_mps" in line:
                     profiles[f"{label} ({r.lap_time_s:.3f} s)"] = (line.s_m.to_numpy(), line.vx_mps.to_numpy())
-            if isinstance(r.get("history_file"), str):
+        tried = frame[(frame.track == track) & (frame.solver == solver) & (frame.vehicle == vehicle)
+                      & (frame.status != "skipped")].sort_values(["initializer", "seed_mode", "run_key"])
+        for _, r in tried.drop_duplicates(["initializer", "seed_mode"]).iterrows():
+            if isinstance(r.get("history_file"), str):  # failed solves too: how they went wrong
+                label = _label(r, modes) + ("" if r.success else f" ({r.solver_status or r.status})")
                 histories[label] = pd.read_parquet(store.root / r.history_file)
         if profiles:
             out.append(plot_speed_profiles(profiles, folder / f"speed-{stem}.png", title=title))
@@ -490,7 +506,8 @@ def write_plots(store: ResultStore, frame: pd.DataFrame, table2: pd.DataFrame, f
                                         iteration="IQP iteration" if solver == "mincurv" else "IPOPT iteration"))
         for mode, mblock in block.groupby("seed_mode", sort=True):
             panels = {}
-            for _, r in mblock.drop_duplicates("initializer").iterrows():
+            mblock = mblock.drop_duplicates("initializer")
+            for _, r in mblock.iloc[sorted(range(len(mblock)), key=lambda i: _order(mblock.initializer.iloc[i]))].iterrows():
                 if not isinstance(r.get("line_file"), str):
                     continue
                 line = pd.read_parquet(store.root / r.line_file)
@@ -512,11 +529,12 @@ def write_plots(store: ResultStore, frame: pd.DataFrame, table2: pd.DataFrame, f
         for solver, sblock in per.groupby(level="solver", sort=True):
             groups = {}
             for key, block in sblock.groupby(level=["vehicle", "grid_m", "setting", "seed_mode"], sort=True, dropna=False):
-                for init in block.columns:
+                for init in sorted(block.columns, key=_order):
                     values = block[init].dropna().to_numpy()
                     if len(values):
                         mode = key[-1]
-                        groups[f"{init} · {mode}" if mode else str(init)] = values
+                        groups[(_mode_order(mode), f"{init} · {mode}" if mode else str(init))] = values
+            groups = {label: v for (_, label), v in sorted(groups.items(), key=lambda kv: kv[0][0])}
             if groups and sblock.notna().any().any():
                 out.append(plot_boxes(groups, folder / f"box-{name}-{_stem(solver)}.png", ylabel,
                                       title=f"{solver}: {ylabel} per seed (over tracks)"))

@@ -112,10 +112,14 @@ def test_the_figures_exist_and_are_linked(report):
 
 
 def test_the_report_is_deterministic(report, tmp_path):
-    again = build_report(RUN, report.out)
-    assert again.markdown == report.markdown and again.latex == report.latex
-    write_report(again)
-    assert (report.out / "report.md").read_text() == report.markdown
+    first = build_report(RUN, tmp_path / "a", plots=False)
+    second = build_report(RUN, tmp_path / "b", plots=False)
+    assert first.markdown == second.markdown and first.latex == second.latex == report.latex
+    assert report.markdown.startswith(first.markdown)  # the figures only add their section
+    for rep in (first, second):
+        write_report(rep)
+    for name in ("report.md", "tables.tex", "table1.csv", "table2.csv"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
 
 
 def test_a_failed_solve_counts_against_its_initializer(tmp_path):
