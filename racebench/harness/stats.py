@@ -72,8 +72,15 @@ SEED_OPTION = "seed"
 """The mintime option that says how the seed line enters IPOPT (``geometry`` | ``full``)."""
 SEED_MODE_DEFAULT = {"mintime": "geometry"}
 """The seed mode of a solver's rows that do not name one (the option's default)."""
-SUCCESS_STATUSES = {"", "Solve_Succeeded", "Solved_To_Acceptable_Level"}
-"""Solver statuses of an optimal solve; an ok row with another solver status counts as failed."""
+NON_OPTIMAL_STATUSES = {
+    "Maximum_Iterations_Exceeded", "Maximum_CpuTime_Exceeded", "Maximum_WallTime_Exceeded",
+    "Infeasible_Problem_Detected", "Restoration_Failed", "Error_In_Step_Computation", "Not_Enough_Degrees_Of_Freedom",
+    "Search_Direction_Becomes_Too_Small", "Diverging_Iterates", "Invalid_Number_Detected", "User_Requested_Stop",
+    "Feasible_Point_Found", "Internal_Error", "Invalid_Option", "Insufficient_Memory", "Unrecoverable_Exception",
+    "NonIpopt_Exception_Thrown", "Invalid_Problem_Definition",
+}
+"""IPOPT statuses that are no optimal solve: an ok row with one of them counts as failed (solvers'
+own statuses, such as qss's ``converged``, are optimal when the row is ok)."""
 TABLE_II_METRICS = ["iterations", "solve_time_s", "init_time_s", "total_time_s", "lap_time_s"]
 """Table II's columns: IPOPT iterations, optimization, generation and total runtime, lap time."""
 GROUP = ["solver", "vehicle", "grid_m", "setting", "seed_mode"]
@@ -114,7 +121,7 @@ def with_seed_mode(frame: pd.DataFrame) -> pd.DataFrame:
     frame["seed_mode"] = [str(o.get(SEED_OPTION, SEED_MODE_DEFAULT.get(s, ""))) for o, s in zip(opts, frame.solver)]
     frame["setting"] = [json.dumps({k: v for k, v in o.items() if k != SEED_OPTION}, sort_keys=True) for o in opts]
     status = frame.solver_status.fillna("").astype(str)
-    frame["success"] = (frame.status == "ok") & status.isin(SUCCESS_STATUSES)
+    frame["success"] = (frame.status == "ok") & ~status.isin(NON_OPTIMAL_STATUSES)
     for col in ("init_time_s", "solve_time_s"):
         if col not in frame:
             frame[col] = np.nan

@@ -116,7 +116,8 @@ def study_table():
     frame.loc[failed, ["status", "iterations", "solver_status"]] = ["failed", np.nan, "Infeasible_Problem_Detected"]
     capped = (frame.track == "b") & (frame.initializer == "f1nn") & (frame.solver_options.str.contains("geometry"))
     frame.loc[capped, ["solver_status", "iterations"]] = ["Maximum_Iterations_Exceeded", 3000]
-    qss = dict(track="a", vehicle="f1", solver="qss", initializer="cl", status="ok", iterations=np.nan,
+    qss = dict(track="a", vehicle="f1", solver="qss", initializer="cl", status="ok", solver_status="converged",
+               iterations=np.nan,
                init_time_s=0.0, solve_time_s=0.01, lap_time_s=95.0, step_m=2.0, solver_options="{}", run_key="q")
     skipped = dict(track="g", vehicle="f1", solver="mintime", initializer="gt", status="skipped",
                    solver_options='{"seed": "geometry", "step_m": 15.0}', step_m=2.0, run_key="s")
@@ -162,7 +163,7 @@ def test_table_ii_compares_full_seed_rows_with_cl_geometry():
     assert full_cl.p_wilcoxon_iterations_vs_cl_geometry == pytest.approx(2 / 64)
     assert full_mc.sig_iterations_vs_cl  # within the full seed mode
     qss = t.loc[("qss", "", "cl")]
-    assert qss.planned == 1 and np.isnan(qss.iterations_mean) and qss.lap_time_s_mean == 95.0
+    assert qss.planned == 1 and qss.ok == 1 and np.isnan(qss.iterations_mean) and qss.lap_time_s_mean == 95.0
     assert ("mintime", "geometry", "gt") in t.index and t.loc[("mintime", "geometry", "gt")].planned == 0
 
 
