@@ -407,18 +407,26 @@ def _tex(text: str) -> str:
     special = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "_": r"\_", "#": r"\#", "$": r"\$",
                "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
                "±": r"$\pm$", "†": r"$^\dagger$", "‡": r"$^\ddagger$", "Δ": r"$\Delta$", "–": "--", "·": r"$\cdot$"}
-    return "".join(special.get(ch, ch) for ch in str(text))
+    import re
+
+    text = "".join(special.get(ch, ch) for ch in str(text))
+    return re.sub(r"(?<![\w.])-(?=\d)", r"$-$", text)  # a minus sign, not a hyphen
 
 
-def tex_table(rows: list[dict], caption: str, label: str) -> str:
+def tex_table(rows: list[dict], caption: str, label: str, wide: bool = False) -> str:
+    """A booktabs table; ``wide``: across both columns (``table*``), scaled to the text width."""
     if not rows:
         return f"% {label}: no rows\n"
     cols = list(rows[0])
-    lines = [r"\begin{table}[t]", r"\centering", r"\footnotesize", rf"\caption{{{_tex(caption)}}}",
-             rf"\label{{{label}}}", r"\begin{tabular}{" + "l" * 1 + "r" * (len(cols) - 1) + "}", r"\toprule",
-             " & ".join(_tex(c) for c in cols) + r" \\", r"\midrule"]
-    lines += [" & ".join(_tex(r[c]) for c in cols) + r" \\" for r in rows]
-    lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}", ""]
+    env = "table*" if wide else "table"
+    tabular = [r"\begin{tabular}{" + "l" * 2 + "r" * (len(cols) - 2) + "}", r"\toprule",
+               " & ".join(_tex(c) for c in cols) + r" \\", r"\midrule"]
+    tabular += [" & ".join(_tex(r[c]) for c in cols) + r" \\" for r in rows]
+    tabular += [r"\bottomrule", r"\end{tabular}"]
+    if wide:
+        tabular = [r"\resizebox{\textwidth}{!}{%", *tabular, "}"]
+    lines = [rf"\begin{{{env}}}[t]", r"\centering", r"\footnotesize", rf"\caption{{{_tex(caption)}}}",
+             rf"\label{{{label}}}", *tabular, rf"\end{{{env}}}", ""]
     return "\n".join(lines)
 
 
@@ -429,8 +437,8 @@ def latex(rep: Report) -> str:
     caption = ", ".join(f"{k} {v}" for k, v in const.items() if v)
     per_track = [{k: v for k, v in r.items() if k != "expert"} for r in per_track_rows(rep)]
     return "\n".join([
-        f"% bench report {rep.run_dir.name}: needs \\usepackage{{booktabs}}",
-        tex_table(rows2, f"Solver effort and lap time per seed ({caption}). {legend(rep)}", "tab:seeds"),
+        f"% bench report {rep.run_dir.name}: needs \\usepackage{{booktabs}} and \\usepackage{{graphicx}}",
+        tex_table(rows2, f"Solver effort and lap time per seed ({caption}). {legend(rep)}", "tab:seeds", wide=True),
         tex_table(table1_rows(rep), "Seed lines against the expert line: RMSE and MAE of d(s), mean ± std over "
                   "tracks; the study's rows are theirs.", "tab:seed-errors"),
         tex_table(per_track, "Seed-line errors per track (f1nn: the checkpoint that held the track out).",
