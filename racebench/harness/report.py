@@ -373,6 +373,12 @@ def _run_facts(frame: pd.DataFrame) -> list[str]:
     return facts
 
 
+FIGURES = [("box", "Iterations and times per seed (box plots over tracks)"),
+           ("convergence", "Convergence per track (objective, primal and dual infeasibility)"),
+           ("lines", "Each seed's line and the optimum it led to (speed as colour)"),
+           ("speed", "Speed profiles of the optima")]
+
+
 def markdown(rep: Report) -> str:
     rows2, const = _drop_constant(table2_rows(rep))
     caption = ", ".join(f"{k} {v}" for k, v in const.items() if v)
@@ -395,9 +401,13 @@ def markdown(rep: Report) -> str:
               "\n### Per track\n", md_table(per_track_rows(rep))]
     if rep.plots:
         parts.append("\n## Figures\n")
-        for p in rep.plots:
-            rel = p.relative_to(rep.out) if p.is_relative_to(rep.out) else p
-            parts.append(f"![{p.stem}]({rel.as_posix()})\n")
+        for kind, heading in FIGURES:
+            shown = [p for p in rep.plots if p.name.startswith(f"{kind}-")]
+            if shown:
+                parts.append(f"### {heading}\n")
+            for p in shown:
+                rel = p.relative_to(rep.out) if p.is_relative_to(rep.out) else p
+                parts.append(f"![{p.stem}]({rel.as_posix()})\n")
     return "\n".join(parts)
 
 
@@ -512,7 +522,8 @@ def write_plots(store: ResultStore, frame: pd.DataFrame, table2: pd.DataFrame, f
         if histories:
             out.append(plot_convergence(histories, folder / f"convergence-{stem}.png", title=title,
                                         iteration="IQP iteration" if solver == "mincurv" else "IPOPT iteration"))
-        for mode, mblock in block.groupby("seed_mode", sort=True):
+        for mode in sorted(block.seed_mode.unique(), key=_mode_order):
+            mblock = block[block.seed_mode == mode]
             panels = {}
             mblock = mblock.drop_duplicates("initializer")
             for _, r in mblock.iloc[sorted(range(len(mblock)), key=lambda i: _order(mblock.initializer.iloc[i]))].iterrows():
