@@ -122,10 +122,9 @@ def with_seed_mode(frame: pd.DataFrame) -> pd.DataFrame:
     frame["setting"] = [json.dumps({k: v for k, v in o.items() if k != SEED_OPTION}, sort_keys=True) for o in opts]
     status = frame.solver_status.fillna("").astype(str)
     frame["success"] = (frame.status == "ok") & ~status.isin(NON_OPTIMAL_STATUSES)
-    for col in ("init_time_s", "solve_time_s"):
-        if col not in frame:
-            frame[col] = np.nan
-    frame["total_time_s"] = frame.init_time_s.astype(float) + frame.solve_time_s.astype(float)
+    for col in ("iterations", "init_time_s", "solve_time_s", "lap_time_s"):
+        frame[col] = pd.to_numeric(frame[col], errors="coerce") if col in frame else np.nan
+    frame["total_time_s"] = frame.init_time_s + frame.solve_time_s
     return frame
 
 
