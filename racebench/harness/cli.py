@@ -209,14 +209,18 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
         vehicles, seed_mode = values.get("vehicles", vehicles), values.get("seed_mode", seed_mode)
         workers = values.get("workers", workers) if executor_name in ("auto", "local") else workers
     reg = registry()
-    if preset and "seed_mode" in PRESETS[preset] and seed_mode == PRESETS[preset]["seed_mode"]:
-        chosen = list(reg.solvers) if solvers == "all" else [s for s in split_names(solvers) if s in reg.solvers]
-        if not any(o.name == "seed" for s in chosen for o in getattr(reg.solvers[s], "options", ())):
-            seed_mode = None  # the preset's seed modes, and no chosen solver has seed modes
+    preset_options = {}
+    if preset:  # the preset's seed modes and options only where a chosen plugin has them
+        chosen = [n for kind, names in (("solvers", solvers), ("initializers", inits))
+                  for n in (list(getattr(reg, kind)) if names == "all" else split_names(names))]
+        preset_options = {k: v for k, v in PRESETS[preset].get("options", {}).items() if k.split(".")[0] in chosen}
+        if seed_mode == PRESETS[preset].get("seed_mode") and not any(
+                o.name == "seed" for n in chosen if n in reg.solvers for o in getattr(reg.solvers[n], "options", ())):
+            seed_mode = None
     for name, why in reg.failed.items():
         console.print(f"[yellow]plugin '{escape(name)}' failed to load and is left out:[/] {escape(why)}", highlight=False)
     args = dict(inits=inits, solvers=solvers, tracks=tracks, vehicles=vehicles, step_m=step_m, repeat=repeat,
-                options=_parse_options(option_pairs))
+                options={**preset_options, **_parse_options(option_pairs)})
     if seed_mode:
         modes = split_names(seed_mode)
         args["options"]["seed"] = modes if len(modes) > 1 else modes[0]

@@ -18,8 +18,11 @@ PRESETS: dict[str, dict] = {
         "vehicles": "f1",
         "seed_mode": "geometry,full",
         "workers": max(1, os.cpu_count() or 1),
+        "options": {"mintime.step_m": "6"},
     },
 }
 """``study``: the paper's benchmark (Table II): four seeds into ``mintime`` on the 13 circuits
-with the ``f1`` car, both seed modes, identical solver settings, one worker per core. ``f1nn``
-always uses the checkpoint that held the track out (its ``auto`` checkpoint)."""
+with the ``f1`` car, both seed modes, identical solver settings (a 6 m collocation step, so the
+104 solves take about an hour on 2 cores; ``-o mintime.step_m=3`` for the default grid), one
+worker per core. ``f1nn`` always uses the checkpoint that held the track out (its ``auto``
+checkpoint). ``options`` are ``-o`` pairs; those given on the command line win."""

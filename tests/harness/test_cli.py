@@ -251,4 +251,4 @@ def test_a_preset_fills_only_what_is_not_given(tmp_path):
     command = json.loads((tmp_path / "p" / "plan.json").read_text())["command"]
     assert (command["tracks"], command["inits"], command["solvers"]) == ("builtin:hairpin", "cl", "qss")
     assert command["vehicles"] == "f1"  # from the preset
-    assert "seed" not in command["options"]  # the preset's seed modes, and qss has none
+    assert command["options"] == {}  # the preset's seed modes and mintime step: qss has neither
