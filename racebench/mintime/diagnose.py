@@ -44,13 +44,14 @@ def failure_message(status: str, track: Track, vehicle: Vehicle, cfg: MintimeCon
     if status in ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded"):
         return (f"IPOPT stopped at the time cap (max_time_s = {cfg.max_time_s:g}) after "
                 f"{iterations} iterations, before converging")
+    other = "geometry" if cfg.seed == "full" else "full"
     reasons = [r for r in (narrow_sentence(track, vehicle), turning_sentence(track, vehicle)) if r]
     if reasons:
         return f"no feasible lap (IPOPT: {status}): " + "; ".join(reasons)
     if status in INFEASIBLE:
         return (f"IPOPT found no feasible lap ({status}): the vehicle's limits (friction, power, "
-                f"steering) may not allow this track, or the seed is too far off; try seed=full")
+                f"steering) may not allow this track, or the seed is too far off; try seed={other}")
     if status == "Invalid_Number_Detected":
-        return ("IPOPT met a NaN/inf in the model (e.g. the speed driven to zero); try seed=full "
+        return (f"IPOPT met a NaN/inf in the model (e.g. the speed driven to zero); try seed={other} "
                 "or a smaller step_m")
     return f"IPOPT ended with status {status}"

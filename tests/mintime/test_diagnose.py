@@ -25,3 +25,10 @@ def test_physical_reasons(tum_racecar):
     cfg = parse_options({}, stiff)
     msg = failure_message("Infeasible_Problem_Detected", track, stiff, cfg, 40)
     assert msg.startswith("no feasible lap (IPOPT: Infeasible_Problem_Detected): the vehicle cannot turn")
+
+
+def test_the_advice_names_the_other_seed_mode(tum_racecar):
+    track = circle(30.0, 5.0, 5.0)
+    for mode, other in (("geometry", "full"), ("full", "geometry")):
+        cfg = parse_options({"seed": mode}, tum_racecar)
+        assert f"try seed={other}" in failure_message("Infeasible_Problem_Detected", track, tum_racecar, cfg, 40)
