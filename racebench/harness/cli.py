@@ -354,16 +354,18 @@ def summary_table(records) -> Table:
               help="Report folder (default: RUN_DIR/report/).")
 @click.option("--baseline", default="cl", show_default=True,
               help="Initializer the others are compared with (its geometry seed is the reference row).")
+@click.option("--pack", "pack_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Also write a slim copy of what the report reads (rows, histories, line columns) to this folder.")
 @click.option("--plots/--no-plots", default=True, show_default=True,
               help="Write the PNGs (convergence, box plots, lines with speed, speed profiles).")
-def report(run_dir, out_dir, baseline, plots):
+def report(run_dir, out_dir, baseline, plots, pack_dir):
     """The study's tables from a run's stored results: Table II (iterations, times, lap time, success,
     worst case, paired tests against CL and MC), Table I (seed lines against the expert line), PNGs,
     report.md and tables.tex. Nothing is solved again; the same files give the same report.
 
     RUN_DIR defaults to the latest run under results/; the report goes to RUN_DIR/report/.
     """
-    from racebench.harness.report import build_report, rich_tables, write_report
+    from racebench.harness.report import build_report, pack, rich_tables, write_report
 
     run_dir = run_dir or (Path("results") / (_latest_run(Path("results")) or ""))
     rows = ResultStore(run_dir).rows()
@@ -385,6 +387,9 @@ def report(run_dir, out_dir, baseline, plots):
     written = write_report(rep)
     console.print(f"report → {written[0]}, {written[1].name}" + (f"; {len(rep.plots)} plots → {rep.out / 'plots'}"
                                                                  if rep.plots else ""))
+    if pack_dir is not None:
+        size = pack(run_dir, pack_dir)
+        console.print(f"packed → {pack_dir} ({size / 1e6:.1f} MB): bench report {pack_dir} gives the same tables")
 
 
 # ---------------------------------------------------------------------------- show

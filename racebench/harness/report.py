@@ -81,6 +81,40 @@ class Report:
         return {ref: mark for ref, mark in zip(self.references, ("†", "‡"))}
 
 
+PACKED_COLUMNS = {"line": ("s_m", "x_m", "y_m", "d_m", "vx_mps"), "seed": ("s_m", "x_m", "y_m", "d_m")}
+"""The line columns the report reads (optimized line, seed line); :func:`pack` keeps only these
+(x, y, v as float32: they only draw figures)."""
+
+
+def pack(run_dir: Path | str, dest: Path | str) -> int:
+    """A slim copy of a run folder with everything the report reads and nothing else: the plan,
+    the rows, the convergence histories and the report's line columns (no CSV copies), so a run
+    can be committed beside its report and ``bench report DEST`` gives the same tables.
+    Returns the bytes written."""
+    import shutil
+
+    src, dest = Path(run_dir), Path(dest)
+    written = 0
+    for sub in ("runs", "history"):
+        for f in sorted((src / sub).glob("*")):
+            (dest / sub).mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(f, dest / sub / f.name)
+            written += f.stat().st_size
+    if (src / "plan.json").is_file():
+        shutil.copyfile(src / "plan.json", dest / "plan.json")
+    for f in sorted((src / "lines").glob("*.parquet")):
+        cols = PACKED_COLUMNS["seed" if f.name.endswith(".seed.parquet") else "line"]
+        frame = pd.read_parquet(f)
+        out = dest / "lines" / f.name
+        out.parent.mkdir(parents=True, exist_ok=True)
+        frame = frame[[c for c in cols if c in frame]]
+        # s and d feed Table I at full precision; x, y and v only the figures
+        frame = frame.astype({c: "float32" for c in frame if c not in ("s_m", "d_m")})
+        frame.to_parquet(out, index=False, compression="zstd")
+        written += out.stat().st_size
+    return written
+
+
 def load_frame(store: ResultStore) -> pd.DataFrame:
     """The run's rows (sorted by run key, so the order never depends on the file system)."""
     frame = pd.DataFrame(store.rows())

@@ -13,7 +13,7 @@ import pytest
 from click.testing import CliRunner
 
 from racebench.harness.cli import main
-from racebench.harness.report import build_report, write_report
+from racebench.harness.report import build_report, pack, write_report
 from racebench.harness.results import ResultStore
 
 RUN = Path(__file__).resolve().parents[1] / "data" / "report-run"
@@ -120,6 +120,16 @@ def test_the_report_is_deterministic(report, tmp_path):
         write_report(rep)
     for name in ("report.md", "tables.tex", "table1.csv", "table2.csv"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+
+
+def test_a_packed_run_gives_the_same_tables(tmp_path):
+    """What gets committed beside a report is the packed copy: it must give the same report."""
+    size = pack(RUN, tmp_path / "report-run")
+    assert 0 < size < sum(f.stat().st_size for f in RUN.rglob("*") if f.is_file())
+    assert not list((tmp_path / "report-run" / "lines").glob("*.csv"))
+    first = build_report(RUN, tmp_path / "a", plots=False)
+    again = build_report(tmp_path / "report-run", tmp_path / "b", plots=False)
+    assert first.markdown == again.markdown and first.latex == again.latex
 
 
 def test_a_failed_solve_counts_against_its_initializer(tmp_path):
