@@ -101,7 +101,7 @@ def plot_convergence(histories: dict[str, "object"], path: Path | str, title: st
     fig.suptitle(title)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
 
@@ -232,6 +232,6 @@ def plot_lines_speed(panels: dict[str, dict], path: Path | str, title: str = "",
         fig.colorbar(mappable, ax=axes.ravel().tolist(), shrink=0.8, label="v [km/h]")
     fig.suptitle(title)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=80)
     plt.close(fig)
     return path
