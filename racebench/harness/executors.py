@@ -19,6 +19,8 @@ from __future__ import annotations
 import os
 from typing import Any, Callable, Iterable, Iterator, Protocol
 
+import threadpoolctl
+
 from racebench.errors import InputError
 from racebench.harness.planning import RunSpec
 from racebench.harness.plugins import Registry
@@ -61,6 +63,16 @@ class SequentialExecutor:
             yield job(spec, registry=self.registry)
 
 
+class CasadiOpenBLAS(threadpoolctl.OpenBLASController):
+    """The OpenBLAS that CasADi's wheels bundle for IPOPT (libcasadi-tp-openblas), which
+    threadpoolctl does not know by name."""
+
+    filename_prefixes = ("libcasadi-tp-openblas",)
+
+
+threadpoolctl.register(CasadiOpenBLAS)
+
+
 def thread_environment(threads: int) -> dict[str, str]:
     """Environment variables that cap BLAS/OpenMP threads in a worker process."""
     return {name: str(threads) for name in THREAD_VARIABLES}
@@ -76,19 +88,21 @@ class LimitedJob:
 
     def __call__(self, spec: RunSpec) -> RunRecord:
         if LimitedJob._limited_in_pid != os.getpid():
-            os.environ.update(thread_environment(self.threads))
-            try:
-                from threadpoolctl import threadpool_limits
-
-                threadpool_limits(self.threads)
-            except ImportError:  # the env variables still hold for libraries loaded later
-                pass
-            import sys
-
-            if "torch" in sys.modules:
-                sys.modules["torch"].set_num_threads(self.threads)
+            limit_threads(self.threads)
             LimitedJob._limited_in_pid = os.getpid()
         return self.job(spec)
+
+
+def limit_threads(threads: int) -> None:
+    """Cap this process's BLAS/OpenMP and torch threads: the environment for libraries loaded
+    later, threadpoolctl for those already loaded, CasADi's own OpenBLAS (used by IPOPT's MUMPS)
+    included."""
+    import sys
+
+    os.environ.update(thread_environment(threads))
+    threadpoolctl.threadpool_limits(threads)
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(threads)
 
 
 class DaskExecutor:
@@ -133,9 +147,12 @@ def local_dask(workers: int, threads_per_worker: int = 1, retries: int = 1) -> D
         import dask
         from distributed import Client, LocalCluster
 
-        # one run per worker at a time (saturation 1): a dying worker takes only its own run with it
+        # one run per worker at a time (saturation 1): a dying worker takes only its own run with it.
+        # The thread caps go to the workers through ``env``; dask's default pre-spawn environment
+        # would also write them into this (the driver's) os.environ, on every worker (re)start.
         with dask.config.set({"distributed.scheduler.allowed-failures": retries,
-                              "distributed.scheduler.worker-saturation": 1.0}):
+                              "distributed.scheduler.worker-saturation": 1.0,
+                              "distributed.nanny.pre-spawn-environ": {"MALLOC_TRIM_THRESHOLD_": 65536}}):
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                    dashboard_address=None, env=thread_environment(threads_per_worker))
         client = Client(cluster)

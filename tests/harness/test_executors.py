@@ -1,9 +1,14 @@
 """Executors: a dask cluster of two local worker processes gives the sequential rows; dead workers."""
 
+import ast
+import os
+import subprocess
+import sys
+
 import pandas as pd
 import pytest
 
-from racebench.harness.executors import DaskExecutor, local_dask
+from racebench.harness.executors import THREAD_VARIABLES, DaskExecutor, local_dask
 from racebench.harness.planning import TrackResolver, plan_runs
 from racebench.harness.plugins import PLUGINS_ENV, load_registry
 from racebench.harness.results import ResultStore
@@ -96,3 +101,34 @@ def test_slurm_job_script_carries_the_settings_and_thread_caps():
 
     with pytest.raises(InputError, match="--slurm qeue=...: unknown setting"):
         slurm_cluster({"qeue": "gpu"})
+
+
+def test_limit_threads_caps_casadis_own_openblas_once_ipopt_has_loaded_it():
+    """A worker's cap reaches the OpenBLAS inside CasADi's wheel, which threadpoolctl does not
+    know by name; checked in a fresh process so this one keeps its threads."""
+    code = (
+        "import casadi as ca, threadpoolctl\n"
+        "x = ca.MX.sym('x')\n"
+        "ca.nlpsol('s', 'ipopt', {'x': x, 'f': (x - 1) ** 2}, {'ipopt.print_level': 0, 'print_time': 0})(x0=0)\n"
+        "from racebench.harness.executors import limit_threads\n"
+        "limit_threads(1)\n"
+        "print(sorted({(i['prefix'], i['num_threads']) for i in threadpoolctl.threadpool_info()}))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in THREAD_VARIABLES}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True).stdout
+    pools = ast.literal_eval(out.strip().splitlines()[-1])
+    assert ("libcasadi-tp-openblas", 1) in pools
+    assert all(threads == 1 for _, threads in pools)
+
+
+def test_starting_a_local_cluster_leaves_the_drivers_thread_settings_alone(monkeypatch):
+    """Workers get their caps; the driver's own sequential runs keep the threads they had."""
+    for name in THREAD_VARIABLES:
+        monkeypatch.delenv(name, raising=False)
+    client, close = local_dask(1, threads_per_worker=1).client_factory()
+    try:
+        seen = client.run(lambda: os.environ.get("OPENBLAS_NUM_THREADS"))
+    finally:
+        close()
+    assert list(seen.values()) == ["1"]
+    assert [name for name in THREAD_VARIABLES if name in os.environ] == []
