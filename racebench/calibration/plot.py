@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from racebench.figures import save_figure
+
 
 def plot_traces(path: Path | str, traces: dict[str, tuple[np.ndarray, np.ndarray]], title: str) -> Path:
     """``traces``: label → (distance [m], speed [m/s]); the first is drawn as the reference."""
@@ -22,9 +24,4 @@ def plot_traces(path: Path | str, traces: dict[str, tuple[np.ndarray, np.ndarray
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from racebench.dataset.files import ExpertDataset
+from racebench.figures import save_figure
 
 
 def plot_dataset(ds: ExpertDataset, out_png: Path | str, mc_d_m: np.ndarray | None = None) -> Path:
@@ -61,12 +62,7 @@ def plot_dataset(ds: ExpertDataset, out_png: Path | str, mc_d_m: np.ndarray | No
         ax2.set_title(f"residual {q.get('residual_m', np.nan):.2f} m, border residual "
                       f"{q.get('border_residual_m', np.nan):.3f} m, spread {q.get('spread_m', np.nan):.3f} m, "
                       f"RMSE vs CL {q.get('rmse_cl_m', np.nan):.2f} m", fontsize=9)
-    fig.tight_layout()
-    out = Path(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=130)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out_png, dpi=130)
 
 
 def _closed(a: np.ndarray) -> np.ndarray:

@@ -10,13 +10,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from racebench.figures import save_figure  # noqa: E402
 from racebench.raceline import Raceline  # noqa: E402
 from racebench.track import Track  # noqa: E402
 
 
 def plot_track(track: Track, path: Path | str, lines: dict[str, np.ndarray] | None = None) -> Path:
     """Borders, reference line and every named line d(s) (default: the track's own lines)."""
-    path = Path(path)
     lines = track.lines if lines is None else lines
     left, right = track.borders()
     fig, ax = plt.subplots(figsize=(9, 8))
@@ -34,11 +34,7 @@ def plot_track(track: Track, path: Path | str, lines: dict[str, np.ndarray] | No
     ax.set_ylabel("y [m]")
     ax.set_title(f"{track.name}: {track.length_m:.0f} m, {track.n_points} points @ {track.step_m:.2f} m")
     ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 
 SEED_COLORS = {"cl": "tab:gray", "mc": "tab:blue", "gt": "tab:red", "f1nn": "tab:green",
@@ -63,7 +59,6 @@ def _style(i: int, label: str) -> dict:
 def plot_speed_profiles(profiles: dict[str, tuple[np.ndarray, np.ndarray]], path: Path | str,
                         title: str = "") -> Path:
     """v(s) of several runs: ``{label: (s_m, v_mps)}``."""
-    path = Path(path)
     fig, ax = plt.subplots(figsize=(10, 4))
     for i, (label, (s, v)) in enumerate(profiles.items()):
         ax.plot(s, np.asarray(v) * 3.6, label=label, **_style(i, label))
@@ -72,17 +67,12 @@ def plot_speed_profiles(profiles: dict[str, tuple[np.ndarray, np.ndarray]], path
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 
 def plot_convergence(histories: dict[str, "object"], path: Path | str, title: str = "",
                      iteration: str = "IPOPT iteration") -> Path:
     """Per-iteration objective and infeasibilities (the panels that have data): ``{label: DataFrame}``."""
-    path = Path(path)
     panels = [(c, t) for c, t in [("objective", "objective"), ("inf_pr", "primal infeasibility"),
                                   ("inf_du", "dual infeasibility"), ("dkappa_max_radpm", "max |Δκ| [rad/m]")]
               if any(c in h for h in histories.values())]
@@ -99,11 +89,7 @@ def plot_convergence(histories: dict[str, "object"], path: Path | str, title: st
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
     fig.suptitle(title)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def plot_lines(track: Track, lines: dict[str, np.ndarray], path: Path | str, *,
@@ -113,7 +99,6 @@ def plot_lines(track: Track, lines: dict[str, np.ndarray], path: Path | str, *,
     ``lines`` maps a label to d(s) on the track grid (``track.lines`` fits as it is);
     ``zoom_s_m`` = (s0, s1) also draws that stretch enlarged.
     """
-    path = Path(path)
     n_rows = 3 if zoom_s_m else 2
     fig, axes = plt.subplots(n_rows, 1, figsize=(10, 4.5 * n_rows),
                              gridspec_kw={"height_ratios": [3] + [2] * (n_rows - 1)})
@@ -146,11 +131,7 @@ def plot_lines(track: Track, lines: dict[str, np.ndarray], path: Path | str, *,
         layout(axes[1], mask)
         axes[1].set_title(f"s = {s0:.0f} … {s1:.0f} m")
         ax_k.set_xlim(s0, s1)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def _closed(points: np.ndarray, mask: np.ndarray):
@@ -163,7 +144,6 @@ def _closed(points: np.ndarray, mask: np.ndarray):
 
 def plot_boxes(groups: dict[str, "np.ndarray"], path: Path | str, ylabel: str, title: str = "") -> Path:
     """One box per group (``{label: values over tracks}``), the values themselves drawn on top."""
-    path = Path(path)
     labels = list(groups)
     fig, ax = plt.subplots(figsize=(max(5.0, 1.1 * len(labels) + 2), 4.2))
     data = [np.asarray(groups[k], float)[np.isfinite(np.asarray(groups[k], float))] for k in labels]
@@ -178,11 +158,7 @@ def plot_boxes(groups: dict[str, "np.ndarray"], path: Path | str, ylabel: str, t
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3, axis="y")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 
 def plot_lines_speed(panels: dict[str, dict], path: Path | str, title: str = "",
@@ -193,7 +169,6 @@ def plot_lines_speed(panels: dict[str, dict], path: Path | str, title: str = "",
     track's (left, right) border points, drawn where given. The colour scale is shared."""
     from matplotlib.collections import LineCollection
 
-    path = Path(path)
     n = len(panels)
     cols = min(n, 2)
     rows = (n + cols - 1) // cols
@@ -231,7 +206,4 @@ def plot_lines_speed(panels: dict[str, dict], path: Path | str, title: str = "",
     if mappable is not None:
         fig.colorbar(mappable, ax=axes.ravel().tolist(), shrink=0.8, label="v [km/h]")
     fig.suptitle(title)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=80, tight=False)
