@@ -3,7 +3,8 @@
 ``geometry`` (the study's setting): n(s) and ξ(s) from the seed line, every other state and
 control from a constant-speed guess (v = v_guess, β = ω_z = 0, controls 0) — with the
 centerline this is exactly the reference implementation's default initial point.
-``full``: every state and control consistent with the seed line. v(s) is the speed profile
+``full``: every state and control consistent with the seed line, made drivable first
+(:func:`drivable_line`: kinks tighter than the car can steer give way to the mc line). v(s) is the speed profile
 the model's own tyres allow on the line (:mod:`racebench.qss_axles`: per-axle grip with load
 sensitivity and lateral load transfer, drive/brake shares, power, drag), driven at
 :data:`GRIP_SHARE` of that grip: a seed faster than the car can go violates the friction circles
@@ -20,7 +21,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.interpolate import CubicSpline
+from scipy.ndimage import gaussian_filter1d, maximum_filter1d
 
+from racebench.mincurv import min_curvature
 from racebench.mintime.model import NU, NX
 from racebench.mintime.nlp import Grid, NlpSolution
 from racebench.qss_axles import speed_profile
@@ -30,6 +33,13 @@ from racebench.vehicle import G_MPS2, Tyre, Vehicle
 
 GRIP_SHARE = 0.7
 """Share of the tyres' grip the full seed's speed profile uses (docs/seeds.md)."""
+STEERABLE_SHARE = 0.9
+"""A line point is too tight for the full seed above this share of the car's kinematic
+curvature limit tan(δ_max) / wheelbase."""
+REPLACED_M = 30.0
+"""How far [m] on each side of a too-tight point the full seed follows the mc line instead."""
+RAMP_M = 15.0
+"""Width [m] (Gaussian σ) of the transition between the two lines."""
 
 
 @dataclass
@@ -86,8 +96,35 @@ def inverse_slip_angle(force_ratio: np.ndarray, tyre: Tyre) -> np.ndarray:
     return np.sign(force_ratio) * np.interp(r, ratio[:peak + 1], alpha[:peak + 1])
 
 
+def steerable_kappa_radpm(veh: Vehicle) -> float:
+    """The tightest curvature the car can follow at all: tan(δ_max) / wheelbase."""
+    return float(np.tan(veh.steer_max_rad) / (veh.cog_to_front_m + veh.cog_to_rear_m))
+
+
+def drivable_line(line: Raceline, veh: Vehicle) -> Raceline:
+    """The line, with every stretch that turns tighter than the car can steer replaced by the
+    minimum-curvature line's (±:data:`REPLACED_M` around each such point, with a smooth
+    transition of :data:`RAMP_M`); the line itself where it has none.
+
+    A centerline or a registered expert line can have kinks of 5–10 m radius (reference-line
+    knots, registration spikes). No state of the car follows them, so a full seed built on them
+    violates the dynamics there and costs IPOPT twice the iterations (docs/seeds.md); both lines
+    lie in the corridor, so their blend does too.
+    """
+    too_tight = np.abs(line.kappa_radpm) > STEERABLE_SHARE * steerable_kappa_radpm(veh)
+    if not too_tight.any():
+        return line
+    trk = line.track
+    step_m = trk.length_m / trk.n_points
+    stretch = maximum_filter1d(too_tight.astype(float), 2 * int(round(REPLACED_M / step_m)) + 1, mode="wrap")
+    weight = gaussian_filter1d(stretch, RAMP_M / step_m, mode="wrap")
+    mc = min_curvature(trk, veh.optimization_width_m)
+    return Raceline(trk, (1.0 - weight) * line.d_m + weight * mc.d_m)
+
+
 def full_seed(grid: Grid, line: Raceline, veh: Vehicle, grip_share: float = GRIP_SHARE) -> InitialPoint:
     trk = grid.track
+    line = drivable_line(line, veh)
     n, chi, s_all = _line_geometry(grid, line.d_m)
     shape = n.shape
     n, chi = n.ravel(), chi.ravel()
