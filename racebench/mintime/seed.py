@@ -39,7 +39,7 @@ curvature limit tan(δ_max) / wheelbase."""
 REPLACED_M = 30.0
 """How far [m] on each side of a too-tight point the full seed follows the mc line instead."""
 RAMP_M = 15.0
-"""Width [m] (Gaussian σ) of the transition between the two lines."""
+"""Width [m] (Gaussian σ) of the transition from the mc line back to the seed line."""
 
 
 @dataclass
@@ -111,15 +111,24 @@ def drivable_line(line: Raceline, veh: Vehicle) -> Raceline:
     violates the dynamics there and costs IPOPT twice the iterations (docs/seeds.md); both lines
     lie in the corridor, so their blend does too.
     """
-    too_tight = np.abs(line.kappa_radpm) > STEERABLE_SHARE * steerable_kappa_radpm(veh)
+    limit = STEERABLE_SHARE * steerable_kappa_radpm(veh)
+    too_tight = np.abs(line.kappa_radpm) > limit
     if not too_tight.any():
         return line
     trk = line.track
     step_m = trk.length_m / trk.n_points
-    stretch = maximum_filter1d(too_tight.astype(float), 2 * int(round(REPLACED_M / step_m)) + 1, mode="wrap")
-    weight = gaussian_filter1d(stretch, RAMP_M / step_m, mode="wrap")
-    mc = min_curvature(trk, veh.optimization_width_m)
-    return Raceline(trk, (1.0 - weight) * line.d_m + weight * mc.d_m)
+    mc = min_curvature(trk, veh.optimization_width_m).d_m
+    d = line.d_m
+    for _ in range(3):  # a transition can itself turn a little too tight: widen the stretch there
+        stretch = maximum_filter1d(too_tight.astype(float), 2 * int(round(REPLACED_M / step_m)) + 1, mode="wrap")
+        # 1 on the stretch (a smoothed step is 1/2 at its edge), then a Gaussian tail of RAMP_M
+        weight = np.minimum(2.0 * gaussian_filter1d(stretch, RAMP_M / step_m, mode="wrap"), 1.0)
+        d = (1.0 - weight) * d + weight * mc
+        line = Raceline(trk, d)
+        too_tight = np.abs(line.kappa_radpm) > limit
+        if not too_tight.any():
+            break
+    return line
 
 
 def full_seed(grid: Grid, line: Raceline, veh: Vehicle, grip_share: float = GRIP_SHARE) -> InitialPoint:

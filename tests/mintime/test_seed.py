@@ -8,7 +8,9 @@ from racebench.mintime.nlp import Grid, NlpSolution
 from dataclasses import replace
 
 from racebench.mintime.config import config_from_values, OPTIONS
-from racebench.mintime.seed import GRIP_SHARE, from_solution, full_seed, geometry_seed, inverse_slip_angle
+from racebench.mincurv import min_curvature
+from racebench.mintime.seed import (GRIP_SHARE, drivable_line, from_solution, full_seed, geometry_seed,
+                                    inverse_slip_angle, steerable_kappa_radpm)
 from racebench.mintime.solve import barrier_start
 from racebench.options import defaults
 from racebench.qss import speed_profile
@@ -110,3 +112,28 @@ def test_coarse_solution_interpolates_linear_fields_exactly():
     mid = fine.s_m + 0.5 * fg.h_m
     away = (mid > cg.h_m) & (mid < L - cg.h_m)  # the triangle's kink at s = 0 is not linear
     assert np.allclose(init.u[away, 1], 2 * tri(mid[away]), atol=1e-9)
+
+
+def test_a_line_the_car_can_steer_is_kept_as_it_is(tum_racecar):
+    track = circle(60.0, 5.0, 3.0)  # radius 60 m: far wider than the car's 8.2 m turning radius
+    line = Raceline(track, 2.0 * np.sin(2 * np.pi * track.s_m / track.length_m * 3))
+    assert drivable_line(line, tum_racecar) is line
+
+
+def test_a_kink_tighter_than_the_car_can_steer_gives_way_to_the_mc_line_there_only(tum_racecar):
+    track = circle(60.0, 5.0, 2.0)
+    s = track.s_m
+    bump = 3.0 * np.exp(-0.5 * ((s - 0.5 * track.length_m) / 2.0) ** 2)  # a 2 m wide kink, |κ| ≫ 0.12
+    line = Raceline(track, bump)
+    limit = steerable_kappa_radpm(tum_racecar)
+    assert np.abs(line.kappa_radpm).max() > 3 * limit
+    fixed = drivable_line(line, tum_racecar)
+    assert np.abs(fixed.kappa_radpm).max() <= limit
+    assert np.all((fixed.d_m <= track.w_left_m) & (-fixed.d_m <= track.w_right_m))
+    # on the kink the line is the minimum-curvature line (on a ring: its outer border) ...
+    mc = min_curvature(track, tum_racecar.optimization_width_m).d_m
+    at_kink = np.abs(s - 0.5 * track.length_m) < 20.0
+    assert np.allclose(fixed.d_m[at_kink], mc[at_kink], atol=1e-9)
+    # ... and half a lap away it is untouched
+    far = np.abs(s - 0.5 * track.length_m) > 150.0
+    assert np.allclose(fixed.d_m[far], line.d_m[far], atol=1e-6)
