@@ -14,7 +14,10 @@ LIBRARIES = ["numpy", "scipy", "pandas", "casadi", "cvxpy", "clarabel", "torch",
 
 @functools.cache
 def code_version() -> str:
-    """racebench's version plus the git commit of the source tree, if it is a checkout."""
+    """racebench's version plus the git commit of the source tree, if it is a checkout.
+
+    Read once per process: a commit made while a long batch runs must not be written into the
+    rows of runs that still execute the code loaded before it."""
     from racebench import __version__
 
     here = Path(__file__).resolve().parent

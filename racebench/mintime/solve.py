@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from racebench.mintime.config import MintimeConfig
+from racebench.mintime.diagnose import INFEASIBLE
 from racebench.mintime.model import CONTROLS, evaluate
 from racebench.mintime.nlp import NlpSolution, Transcription
 from racebench.mintime.seed import InitialPoint, from_solution, full_seed, geometry_seed
@@ -28,7 +29,10 @@ class MintimeRun:
     initial_violation: float = float("nan")
     """Largest scaled constraint violation of the fine solve's initial point."""
     start_mu_init: float = float("nan")
-    """The barrier parameter IPOPT started the fine solve with."""
+    """The barrier parameter IPOPT started the fine solve with (after a fallback: the second start)."""
+    fallback_iterations: int = 0
+    """Iterations of a first attempt from the small barrier start that IPOPT found infeasible
+    (0: none); the solution's iterations include them."""
 
 
 def solver_track(track: Track, step_m: float) -> Track:
@@ -110,6 +114,18 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> Minti
     start = barrier_start(violation, cfg) if warm is None and cfg.seed == "full" and cfg.start == "auto" else None
     timings["seed"] += time.perf_counter() - t0
     sol = tr.solve(w0, ipopt=start)
+    fallback_iterations = 0
+    if start is not None and sol.return_status in INFEASIBLE:
+        # the small barrier start was a bet on the seed's quality, and it lost: solve again from
+        # the configured start; both attempts count (iterations, time, history stages 0 and 1)
+        first = sol
+        timings["ipopt"] += first.timings_s["ipopt"]
+        timings["function_evals"] += first.timings_s["function_evals"]
+        sol = tr.solve(w0)
+        fallback_iterations = first.iterations
+        sol.iterations += first.iterations
+        sol.history = ([{**h, "stage": 0.0} for h in first.history] + [{**h, "stage": 1.0} for h in sol.history])
+        start = None
     timings["ipopt"] += sol.timings_s["ipopt"]
     timings["function_evals"] += sol.timings_s["function_evals"]
     timings["ipopt_without_evals"] = timings["ipopt"] - timings["function_evals"]
@@ -121,7 +137,7 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> Minti
                        + [{**h, "stage": 1.0} for h in sol.history])
     mu0 = (start or {}).get("mu_init", fine_cfg.ipopt_options()["mu_init"])
     return MintimeRun(solution=sol, transcription=tr, line=out_line, timings_s=timings, coarse=coarse_sol,
-                      initial_violation=violation, start_mu_init=float(mu0))
+                      initial_violation=violation, start_mu_init=float(mu0), fallback_iterations=fallback_iterations)
 
 
 def optimized_line(tr: Transcription, sol: NlpSolution) -> Raceline:

@@ -46,6 +46,7 @@ class MintimeSolver:
             "nlp_constraints": float(len(tr.lbg)), "step_m": tr.grid.h_m,
             "objective": sol.objective, "last_iterate_lap_time_s": sol.lap_time_s,
             "initial_violation": run.initial_violation, "start_mu_init": run.start_mu_init,
+            "start_fallback_iterations": float(run.fallback_iterations),
         }
         if run.coarse is not None:
             metrics["coarse_iterations"] = float(run.coarse.iterations)
