@@ -1,7 +1,7 @@
 """What the machine's cores give: one process alone against two at once, for a pure-Python loop
 and a memory-bound numpy loop (BLAS/OpenMP capped at one thread). A throughput near 2× means the
-cores are real and unshared; parallel.py's mintime batch scales less when the solver is bound by
-memory rather than by the cores.
+cores are real and unshared; on a virtual machine whose host shares its cores it varies from run
+to run (docs/distributed.md).
 
     python benchmarks/core_scaling.py
 """
