@@ -35,7 +35,7 @@ def main() -> None:
     ap.add_argument("--vehicle", default="f1")
     args = ap.parse_args()
     veh = load_registry().vehicle(args.vehicle)
-    limit = np.tan(veh.steer_max_rad) / (veh.cog_to_front_m + veh.cog_to_rear_m)
+    limit = veh.max_curvature_radpm
     rows = []
     for path in sorted((args.run_dir / "runs").glob("*.json")):
         run = json.loads(path.read_text())
@@ -46,7 +46,7 @@ def main() -> None:
         rows.append({"track": run["track"], "init": run["initializer"], "status": run["status"],
                      "iterations": run["iterations"], "max_kappa": kappa.max(), "over": int((kappa > limit).sum())})
     df = pd.DataFrame(rows)
-    print(f"{args.vehicle}: steering limit tan({veh.steer_max_rad:g})/{veh.cog_to_front_m + veh.cog_to_rear_m:g} m = "
+    print(f"{args.vehicle}: steering limit tan({veh.steer_max_rad:g})/{veh.wheelbase_m:g} m = "
           f"{limit:.4f} 1/m (radius {1 / limit:.1f} m); {len(df)} full-seed runs in {args.run_dir}\n")
     print("| seed | runs | runs whose line turns tighter than the car can | iterations: those / the others (median) | failed |")
     print("|---|---|---|---|---|")

@@ -23,6 +23,8 @@ import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
 
+import numpy as np
+
 from racebench.errors import InputError
 
 G_MPS2 = 9.81
@@ -82,6 +84,11 @@ class Vehicle:
     @property
     def wheelbase_m(self) -> float:
         return self.cog_to_front_m + self.cog_to_rear_m
+
+    @property
+    def max_curvature_radpm(self) -> float:
+        """The tightest path curvature the car can follow at all (kinematic: tan(δ_max) / wheelbase)."""
+        return float(np.tan(self.steer_max_rad)) / self.wheelbase_m
 
     @property
     def lift_coeff_kgpm(self) -> float:

@@ -2,6 +2,7 @@
 
 import tomllib
 
+import numpy as np
 import pytest
 
 from racebench.errors import InputError
@@ -69,3 +70,9 @@ def test_bad_files(tmp_path):
     bad.write_text("name = 'x'\n[chassis\nmass_kg = 3")
     with pytest.raises(InputError, match=r"bad.toml: not valid TOML"):
         load_vehicle(bad)
+
+
+def test_the_tightest_curvature_is_the_kinematic_steering_limit():
+    veh = load_vehicle(VEHICLES / "f1.toml")  # δ_max 0.3 rad, wheelbase 3.6 m
+    assert veh.max_curvature_radpm == pytest.approx(np.tan(0.3) / 3.6, rel=1e-12)
+    assert 1.0 / veh.max_curvature_radpm == pytest.approx(11.64, abs=0.01)

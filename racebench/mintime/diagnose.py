@@ -25,7 +25,7 @@ def narrow_sentence(track: Track, vehicle: Vehicle) -> str | None:
 
 def turning_sentence(track: Track, vehicle: Vehicle) -> str | None:
     """The car's kinematic turning radius against the tightest corner (generous to the car)."""
-    r_car = vehicle.wheelbase_m / np.tan(vehicle.steer_max_rad)
+    r_car = 1.0 / vehicle.max_curvature_radpm
     i = int(np.argmax(np.abs(track.kappa_radpm)))
     r_track = 1.0 / max(abs(track.kappa_radpm[i]), 1e-9)
     outer = track.w_right_m[i] if track.kappa_radpm[i] > 0 else track.w_left_m[i]

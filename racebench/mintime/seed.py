@@ -35,7 +35,7 @@ GRIP_SHARE = 0.7
 """Share of the tyres' grip the full seed's speed profile uses (docs/seeds.md)."""
 STEERABLE_SHARE = 0.9
 """A line point is too tight for the full seed above this share of the car's kinematic
-curvature limit tan(δ_max) / wheelbase."""
+curvature limit (:attr:`Vehicle.max_curvature_radpm`)."""
 REPLACED_M = 30.0
 """How far [m] on each side of a too-tight point the full seed follows the mc line instead."""
 RAMP_M = 15.0
@@ -96,11 +96,6 @@ def inverse_slip_angle(force_ratio: np.ndarray, tyre: Tyre) -> np.ndarray:
     return np.sign(force_ratio) * np.interp(r, ratio[:peak + 1], alpha[:peak + 1])
 
 
-def steerable_kappa_radpm(veh: Vehicle) -> float:
-    """The tightest curvature the car can follow at all: tan(δ_max) / wheelbase."""
-    return float(np.tan(veh.steer_max_rad) / (veh.cog_to_front_m + veh.cog_to_rear_m))
-
-
 def drivable_line(line: Raceline, veh: Vehicle) -> Raceline:
     """The line, with every stretch that turns tighter than the car can steer replaced by the
     minimum-curvature line's (±:data:`REPLACED_M` around each such point, with a smooth
@@ -111,7 +106,7 @@ def drivable_line(line: Raceline, veh: Vehicle) -> Raceline:
     violates the dynamics there and costs IPOPT twice the iterations (docs/seeds.md); both lines
     lie in the corridor, so their blend does too.
     """
-    limit = STEERABLE_SHARE * steerable_kappa_radpm(veh)
+    limit = STEERABLE_SHARE * veh.max_curvature_radpm
     too_tight = np.abs(line.kappa_radpm) > limit
     if not too_tight.any():
         return line

@@ -9,8 +9,7 @@ from dataclasses import replace
 
 from racebench.mintime.config import config_from_values, OPTIONS
 from racebench.mincurv import min_curvature
-from racebench.mintime.seed import (GRIP_SHARE, drivable_line, from_solution, full_seed, geometry_seed,
-                                    inverse_slip_angle, steerable_kappa_radpm)
+from racebench.mintime.seed import GRIP_SHARE, drivable_line, from_solution, full_seed, geometry_seed, inverse_slip_angle
 from racebench.mintime.solve import barrier_start
 from racebench.options import defaults
 from racebench.qss import speed_profile
@@ -125,7 +124,7 @@ def test_a_kink_tighter_than_the_car_can_steer_gives_way_to_the_mc_line_there_on
     s = track.s_m
     bump = 3.0 * np.exp(-0.5 * ((s - 0.5 * track.length_m) / 2.0) ** 2)  # a 2 m wide kink, |κ| ≫ 0.12
     line = Raceline(track, bump)
-    limit = steerable_kappa_radpm(tum_racecar)
+    limit = tum_racecar.max_curvature_radpm
     assert np.abs(line.kappa_radpm).max() > 3 * limit
     fixed = drivable_line(line, tum_racecar)
     assert np.abs(fixed.kappa_radpm).max() <= limit
