@@ -157,3 +157,46 @@ def test_trace_comparison_finds_apexes_and_top_speed():
     assert [a.error for a in c.apexes] == pytest.approx([0.1, 0.1], abs=1e-9)
     assert c.top_error == pytest.approx(0.1) and c.lap_error == pytest.approx(-0.05)
     assert [a.kind for a in c.apexes] == ["slow", "medium"]
+
+
+def test_grip_envelope_is_the_bands_quantile(f1):
+    """101 samples at 70 km/h with |acc_y| 0, 0.01, ..., 1.00 g (either sign): the 90th percentile
+    is 0.90 g; a band with too few samples and a missing sample are left out."""
+    from racebench.calibration.envelope import grip_bands
+    from racebench.qss_axles import lateral_limit_g
+
+    ay_g = np.linspace(0.0, 1.0, 101) * np.where(np.arange(101) % 2, -1.0, 1.0)
+    v = np.r_[np.full(101, 70.0), np.full(10, 90.0), 70.0] / 3.6
+    ay = np.r_[ay_g, np.full(10, 0.5), np.nan] * G_MPS2
+    (band,) = grip_bands(v, ay, f1)
+    assert (band.low_kmh, band.high_kmh, band.samples) == (60.0, 80.0, 101)
+    assert band.real_g == pytest.approx(0.90, abs=1e-12)
+    assert band.model_g == pytest.approx(lateral_limit_g(f1, 70.0 / 3.6), rel=1e-12)
+    with pytest.raises(ValueError, match="differ in length"):
+        grip_bands(v[:-1], ay, f1)
+
+
+def test_grip_warning_names_the_bands_below_the_real_car():
+    from racebench.calibration.envelope import GripBand, grip_warning
+
+    level = [GripBand(60, 80, 100, 2.0, 2.0), GripBand(80, 100, 100, 2.5, 2.4)]
+    assert grip_warning(level) is None
+    low = [GripBand(60, 80, 100, 2.0, 1.4), GripBand(80, 100, 100, 2.5, 2.0), GripBand(220, 240, 100, 3.0, 1.0)]
+    message = grip_warning(low)
+    assert "20%–30% below" in message and "60–100 km/h" in message  # the 220 km/h band is not judged
+
+
+def test_trace_calibration_reports_the_real_grip_envelope(shared_data, tmp_path):
+    """A trace fit on the 2026 Sakhir test prints and records the real car's |acc_y| envelope; the
+    committed f1-2026 is below it at low speed, and a recalibrated car's description is not doubled."""
+    from racebench.harness.cli import main
+
+    out = tmp_path / "f1-2026.toml"
+    result = CliRunner().invoke(main, ["calibrate", "--vehicle", "f1-2026", "--target", "trace", "--fit", "mu=1.4:2.5",
+                                       "--max-evals", "5", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "lateral grip" in result.output and "below the real car's" in result.output
+    text = out.read_text()
+    assert "#   60-80: 401, 2.25, " in text and "# WARNING: the car's lateral limit" in text
+    car = load_vehicle(out)
+    assert car.description.count("calibrated on Sakhir") == 1

@@ -95,13 +95,20 @@ def race_target(track: str, width_m: float, step_m: float = 2.0) -> LapTarget:
 
 @dataclass(frozen=True)
 class TestingLap:
-    """One lap of the testing session with telemetry: number, time, and v over distance."""
+    """One lap of the testing session with telemetry: number, time, v and |a_y| over distance."""
 
     lap: int
     lap_time_s: float
     distance_m: np.ndarray
     v_mps: np.ndarray
     driver: str
+    ay_mps2: np.ndarray
+    """Lateral acceleration (the source's ``acc_y``), for the grip envelope."""
+
+    def covers(self, track_length_m: float) -> bool:
+        """Telemetry over the whole circuit: distance within 3 % of its length, no gap over 100 m."""
+        span = self.distance_m[-1] - self.distance_m[0]
+        return abs(span / track_length_m - 1) < 0.03 and bool(np.max(np.diff(self.distance_m)) < 100.0)
 
 
 def testing_laps(driver: str = "VER", session: str = "Practice 1") -> list[TestingLap]:
@@ -119,18 +126,22 @@ def testing_laps(driver: str = "VER", session: str = "Practice 1") -> list[Testi
         data = json.loads(tel.read_text())["tel"]
         dist = np.asarray(data["distance"], float)
         v = np.asarray(data["speed"], float) / 3.6
-        out.append(TestingLap(int(lap), float(t), dist, v, driver))
+        out.append(TestingLap(int(lap), float(t), dist, v, driver, np.asarray(data.get("acc_y", np.full(dist.shape, np.nan)), float)))
     return sorted(out, key=lambda lap: lap.lap_time_s)
 
 
 def representative_lap(laps: list[TestingLap], track_length_m: float) -> TestingLap:
-    """The fastest lap whose telemetry covers the circuit (distance within 3 % of its length,
-    no gap over 100 m) — an out-lap or a lap cut short is no speed reference."""
+    """The fastest lap whose telemetry covers the circuit (:meth:`TestingLap.covers`) — an out-lap
+    or a lap cut short is no speed reference."""
     for lap in laps:
-        span = lap.distance_m[-1] - lap.distance_m[0]
-        if abs(span / track_length_m - 1) < 0.03 and np.max(np.diff(lap.distance_m)) < 100.0:
+        if lap.covers(track_length_m):
             return lap
     raise InputError("no testing lap with telemetry covering the whole circuit")
+
+
+def fastest_covering_laps(laps: list[TestingLap], track_length_m: float, n: int = 10) -> list[TestingLap]:
+    """The ``n`` fastest laps that cover the circuit (the grip envelope's sample)."""
+    return [lap for lap in laps if lap.covers(track_length_m)][:n]
 
 
 def trace_target(track: str, width_m: float, step_m: float = 2.0, driver: str = "VER") -> TraceTarget:

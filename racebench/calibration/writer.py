@@ -72,14 +72,16 @@ def _row(p) -> str:
 
 
 def write_calibrated(result: FitResult, path: Path | str, name: str | None = None, command: str = "",
-                     source_note: str = "") -> Path:
-    """Write the fitted vehicle (renamed to ``name`` if given) with its fit record to ``path``."""
+                     source_note: str = "", notes: list[str] = ()) -> Path:
+    """Write the fitted vehicle (renamed to ``name`` if given) with its fit record, and any further
+    comment ``notes`` (the grip envelope of a trace fit), to ``path``."""
     from dataclasses import replace
 
     veh = result.vehicle
     tracks = ", ".join(p.track for p in result.predictions)
-    veh = replace(veh, name=name or veh.name,
-                  description=(veh.description + f" - calibrated on {tracks}").strip(" -"),
+    suffix = f" - calibrated on {tracks}"
+    description = veh.description if veh.description.endswith(suffix) else (veh.description + suffix).strip(" -")
+    veh = replace(veh, name=name or veh.name, description=description,
                   source=(veh.source + ("; " + source_note if source_note else "")))
     keys = {}
     for s, x in zip(result.specs, result.values):
@@ -87,5 +89,5 @@ def write_calibrated(result: FitResult, path: Path | str, name: str | None = Non
             keys[k] = f"fitted: {s.name} = {x:.4g} {s.parameter.unit} in [{s.low:g}, {s.high:g}]"
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(vehicle_toml(veh, fit_header(result, command), keys), encoding="utf-8")
+    path.write_text(vehicle_toml(veh, fit_header(result, command) + list(notes), keys), encoding="utf-8")
     return path

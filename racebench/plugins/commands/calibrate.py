@@ -12,15 +12,18 @@ import sys
 from pathlib import Path
 
 import click
+import numpy as np
 from rich.console import Console
 from rich.markup import escape
 from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from racebench import hookimpl
+from racebench.calibration.envelope import envelope_notes, grip_bands, grip_warning
 from racebench.calibration.fit import RACE_TO_QUALIFYING, calibrate
 from racebench.calibration.params import check_specs, lookup, parse_fit, set_values
-from racebench.calibration.targets import race_lap_time_s, race_target, race_tracks, trace_target
+from racebench.calibration.targets import (fastest_covering_laps, race_lap_time_s, race_target, race_tracks,
+                                           testing_laps, trace_target)
 from racebench.calibration.writer import write_calibrated
 from racebench.errors import InputError
 from racebench.harness.plugins import load_registry
@@ -112,8 +115,19 @@ def calibrate_cmd(vehicle_spec, fits, sets, tracks, held, target, factor, prior,
                            prior=prior, loss=loss, max_nfev=max_evals, progress=progress)
         bar.update(fit_task, completed=max_evals)
     command = "bench " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    path = write_calibrated(result, out_path, name=name, command=command)
+    notes, bands = [], []
+    if target == "trace":
+        laps = fastest_covering_laps(testing_laps(), targets[0].line.length_m)
+        v, ay = np.concatenate([lap.v_mps for lap in laps]), np.concatenate([lap.ay_mps2 for lap in laps])
+        bands = grip_bands(v, ay, result.vehicle)
+        notes = envelope_notes(bands, f"p90 over {len(laps)} fastest laps of {laps[0].driver}")
+    path = write_calibrated(result, out_path, name=name, command=command, notes=notes)
     console.print(fit_table(result))
+    if bands:
+        console.print(grip_table(bands))
+        warning = grip_warning(bands)
+        if warning:
+            console.print(f"[yellow]{escape(warning)}[/yellow]")
     for s in result.at_bound:
         console.print(f"[yellow]{s}: fitted value at its bound — widen the bound or check the data[/yellow]")
     console.print(f"calibrated vehicle → {path}")
@@ -130,6 +144,16 @@ def fit_table(result) -> Table:
     table.add_section()
     for s, x0, x in zip(result.specs, result.start, result.values):
         table.add_row(s.name, "param", f"{x0:.4g}", f"[{s.low:g}, {s.high:g}]", f"{x:.4g}", s.parameter.unit, "")
+    return table
+
+
+def grip_table(bands) -> Table:
+    table = Table(title="lateral grip: real car (p90 of |acc_y|) against the calibrated car's limit")
+    for col in ("speed [km/h]", "samples", "real [g]", "model [g]", "model / real"):
+        table.add_column(escape(col), justify="right")
+    for b in bands:
+        table.add_row(f"{b.low_kmh:.0f}–{b.high_kmh:.0f}", str(b.samples), f"{b.real_g:.2f}", f"{b.model_g:.2f}",
+                      f"{b.model_share:.0%}")
     return table
 
 
