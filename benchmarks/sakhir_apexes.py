@@ -2,7 +2,7 @@
 
     python benchmarks/sakhir_apexes.py [--vehicle f1-2026] [--step 6] [--out DIR]
 
-Three measurements against the fastest representative lap of the 2026 Sakhir test, printed as
+Four measurements against the fastest representative lap of the 2026 Sakhir test, printed as
 Markdown:
 
 1. **Grip envelope.** The real car's lateral acceleration by speed (90th percentile of |acc_y|
@@ -16,8 +16,10 @@ Markdown:
 3. **The driver's corridor.** mintime confined to ±c m around the driver's own path (the
    session's expert line, built with ``racebench.dataset`` from the same telemetry): with the
    line pinned near the real one, what is left is the car.
+4. **Where the driver leaves the map**, per apex, and the TUM map **widened** to where the
+   driver went (borders moved out, never in).
 
-11 solves, 6–9 minutes on a 2-core machine at a 6 m step.
+14 solves, about 10 minutes on a 2-core machine at a 6 m step.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from scipy.ndimage import maximum_filter1d, uniform_filter1d
 
 from racebench.calibration.compare import compare_traces
 from racebench.calibration.envelope import grip_bands
@@ -40,6 +43,7 @@ from racebench.dataset.files import read_dataset
 from racebench.dataset.registration import Transform
 from racebench.harness.machine import machine_info
 from racebench.harness.plugins import load_registry
+from racebench.mincurv import min_curvature
 from racebench.options import resolve
 from racebench.plugins.solvers.mintime import MintimeSolver
 from racebench.raceline import Raceline
@@ -51,6 +55,7 @@ WIDTHS_M = (1.0, -1.0)
 """optimization widths for the track-limits rows: the car's centre 0.5 m inside the border (wheels on
 the line), and 0.5 m beyond it (the most F1 track limits allow: one tyre still on the line)."""
 CORRIDORS_M = (0.5, 1.5, 3.0)
+WIDENED = ("", "mu=1.6")
 
 
 def with_changes(vehicle, spec: str):
@@ -99,6 +104,22 @@ def outside_map(folder: Path, target, apexes, window_m: float = 150.0) -> list[s
         out = beyond[near] > 0
         rows.append(f"| {a.distance_m:.0f} | {s_apex:.0f} | {out.mean():.0%} | {beyond[near].max():.2f} |")
     return rows
+
+
+def widened_map(folder: Path, half_width_m: float) -> Track:
+    """The TUM map with each border moved out, where the driver's registered points went beyond
+    it, to the furthest point plus ``half_width_m`` (maximum over ±15 m, then a 30 m moving
+    average); a border is never moved in."""
+    tr = load_track("Sakhir", 2.0)
+    laps = read_dataset("Sakhir", folder).laps
+    i = np.round(laps["s_m"] / tr.step_m).astype(int) % tr.n_points
+    need_left, need_right = np.zeros(tr.n_points), np.zeros(tr.n_points)
+    np.maximum.at(need_left, i, laps["d_m"] + half_width_m)
+    np.maximum.at(need_right, i, -laps["d_m"] + half_width_m)
+    window = int(round(30.0 / tr.step_m)) | 1
+    spread = lambda a: uniform_filter1d(maximum_filter1d(a, window, mode="wrap"), window, mode="wrap")  # noqa: E731
+    return Track.from_grid(tr.x_m, tr.y_m, np.maximum(tr.w_right_m, spread(need_right)),
+                           np.maximum(tr.w_left_m, spread(need_left)), length_m=tr.length_m, name="Sakhir widened")
 
 
 def row(label: str, res, cmp) -> str:
@@ -175,6 +196,18 @@ def main() -> None:
               "expert-line laps within ±150 m of each apex (map position of the apex from the representative lap):\n")
         print("| apex at m | map s m | points outside the borders | furthest beyond m |\n|---|---|---|---|")
         print("\n".join(outside_map(folder, target, cmp.apexes)))
+
+        print(f"\n## 5. The TUM map widened to where the driver went (mintime, {args.step} m, seed mc on the widened map)\n")
+        print("Each border moved out to the driver's furthest registered point plus half the optimization width "
+              "(over ±15 m, smoothed over 30 m), never in.\n")
+        print(heads)
+        wide = widened_map(folder, base.optimization_width_m / 2)
+        for spec in WIDENED:
+            veh = with_changes(base, spec)
+            seed = Raceline(wide, min_curvature(wide, veh.optimization_width_m).d_m)
+            res = solver.solve(seed, veh, opts)
+            cmp5 = apex_errors(target, res.raceline) if res.raceline is not None else None
+            print(row(spec or f"{base.name} as fitted", res, cmp5), flush=True)
     info = machine_info()
     print(f"\nMachine: {info['cpu']}, {info['cpu_count']} cores, Python {info['python']}, CasADi {info['version_casadi']}; "
           f"mintime at a {args.step} m step, other options default.")
