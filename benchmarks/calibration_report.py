@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from racebench.calibration.compare import compare_traces
+from racebench.calibration.compare import compare_traces, speed_at_real_samples
 from racebench.qss_axles import lap_time_s, lateral_limit_g
 from racebench.calibration.plot import plot_traces
 from racebench.calibration.targets import race_target, trace_target
@@ -45,8 +45,7 @@ def trace_table(npz: Path, vehicle) -> tuple[str, tuple]:
     data = np.load(npz)
     s, v = data["s"], data["v"]
     length = s[-1] + (s[-1] - s[-2])
-    d_real = t.distance_m * (length / t.distance_m[-1])
-    v_model = np.interp(d_real, np.append(s, length), np.append(v, v[0]))
+    v_model = speed_at_real_samples(s, v, length, t.distance_m)
     runs = npz.with_name(npz.stem.rsplit("_", 1)[0] + ".jsonl")  # the solver's own lap time, if recorded
     laps = [json.loads(x)["lap_s"] for x in runs.read_text().splitlines() if x.strip() and '"Sakhir"' in x] \
         if runs.is_file() else []

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import tempfile
 from dataclasses import replace
 from pathlib import Path
@@ -34,12 +33,14 @@ from pathlib import Path
 import numpy as np
 from scipy.ndimage import maximum_filter1d, uniform_filter1d
 
-from racebench.calibration.compare import compare_traces
-from racebench.calibration.envelope import grip_bands
+from racebench.calibration.compare import compare_traces, speed_at_real_samples
+from racebench.calibration.envelope import lap_grip_bands
 from racebench.calibration.params import lookup, set_values
 from racebench.calibration.targets import TESTING_SOURCE, fastest_covering_laps, fit_line, testing_laps, trace_target
 from racebench.data import find_data
+from racebench.dataset.build import BuildOptions, build_and_write
 from racebench.dataset.files import read_dataset
+from racebench.dataset.sources import resolve_source
 from racebench.dataset.registration import Transform
 from racebench.harness.machine import machine_info
 from racebench.harness.plugins import load_registry
@@ -66,17 +67,15 @@ def with_changes(vehicle, spec: str):
 
 
 def apex_errors(target, line: Raceline):
-    s, v, length = line.s_line_m, line.v_mps, line.length_m
-    v_real_d = np.interp(target.distance_m * (length / target.distance_m[-1]), np.append(s, length), np.append(v, v[0]))
-    return compare_traces(target.distance_m, target.v_mps, v_real_d, target.lap_time_s, line.lap_time_s)
+    v = speed_at_real_samples(line.s_line_m, line.v_mps, line.length_m, target.distance_m)
+    return compare_traces(target.distance_m, target.v_mps, v, target.lap_time_s, line.lap_time_s)
 
 
 def driver_corridor(width_m: float, corridor_m: float, folder: Path) -> Track:
     """A track whose reference is the driver's registered 2026 path, ±corridor_m for the car's centre."""
-    if read_dataset("Sakhir", folder) is None:
-        subprocess.run(["bench", "dataset", "build", "--source", "tracinginsights", "--track", "Sakhir",
-                        "--session", "Practice 1", "--driver", "VER", "--smooth", "20", "--out", str(folder)],
-                       check=True, stdout=subprocess.DEVNULL)
+    if read_dataset("Sakhir", folder) is None:  # as `bench dataset build --source tracinginsights --smooth 20`
+        source, location = resolve_source("tracinginsights", load_registry().telemetry_sources)
+        build_and_write("Sakhir", source, location, BuildOptions(smooth_m=20.0, driver="VER", session="Practice 1"), folder)
     cols = read_dataset("Sakhir", folder).columns
     w = np.full(len(cols["x_race_m"]), corridor_m + width_m / 2)
     return Track.from_points(cols["x_race_m"], cols["y_race_m"], w, w, name=f"Sakhir driver ±{corridor_m:g} m",
@@ -146,8 +145,7 @@ def main() -> None:
           f"over VER's ten fastest laps that cover the circuit.\n")
     print(f"| speed km/h | samples | real p90 g | {base.name} limit g | f1 limit g |\n|---|---|---|---|---|")
     laps = fastest_covering_laps(testing_laps(), target.line.length_m)
-    v, ay = np.concatenate([x.v_mps for x in laps]), np.concatenate([x.ay_mps2 for x in laps])
-    for b, b1 in zip(grip_bands(v, ay, base), grip_bands(v, ay, f1)):
+    for b, b1 in zip(lap_grip_bands(laps, base), lap_grip_bands(laps, f1)):
         print(f"| {b.low_kmh:.0f}–{b.high_kmh:.0f} | {b.samples} | {b.real_g:.2f} | {b.model_g:.2f} | {b1.model_g:.2f} |")
 
     solver = MintimeSolver()

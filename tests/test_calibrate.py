@@ -200,3 +200,13 @@ def test_trace_calibration_reports_the_real_grip_envelope(shared_data, tmp_path)
     assert "#   60-80: 401, 2.25, " in text and "# WARNING: the car's lateral limit" in text
     car = load_vehicle(out)
     assert car.description.count("calibrated on Sakhir") == 1
+
+
+def test_model_speed_is_read_at_the_real_samples_scaled_to_the_line():
+    """A real lap of 50 m against a 100 m line whose speed equals its arc length: the real sample
+    at 20 m reads the line at 40 m, and the lap's end wraps to the line's start."""
+    from racebench.calibration.compare import speed_at_real_samples
+
+    s_line = np.arange(0.0, 100.0, 10.0)
+    v = speed_at_real_samples(s_line, s_line.copy(), 100.0, np.array([0.0, 20.0, 47.5, 50.0]))
+    assert v == pytest.approx([0.0, 40.0, 45.0, 0.0])

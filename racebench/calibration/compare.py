@@ -45,9 +45,17 @@ class TraceComparison:
         return self.model_top_kmh / self.real_top_kmh - 1.0
 
 
+def speed_at_real_samples(s_line_m: np.ndarray, v_mps: np.ndarray, length_m: float,
+                          distance_m: np.ndarray) -> np.ndarray:
+    """A model's speed v(s) on its own closed line of ``length_m``, at the real samples'
+    ``distance_m`` (the real lap scaled to the line's length)."""
+    s = np.asarray(distance_m, float) * (length_m / float(distance_m[-1]))
+    return np.interp(s, np.append(s_line_m, length_m), np.append(v_mps, v_mps[0]))
+
+
 def compare_traces(distance_m: np.ndarray, real_mps: np.ndarray, model_mps: np.ndarray, real_lap_s: float,
                    model_lap_s: float, window_m: float = 60.0) -> TraceComparison:
-    """``model_mps`` sampled at the real ``distance_m`` (see fit.trace_on_samples)."""
+    """``model_mps`` sampled at the real ``distance_m`` (see :func:`speed_at_real_samples`)."""
     d = np.asarray(distance_m, float)
     real_kmh, model_kmh = 3.6 * np.asarray(real_mps), 3.6 * np.asarray(model_mps)
     idx, _ = find_peaks(-real_kmh, prominence=15.0, distance=5)

@@ -56,6 +56,12 @@ def grip_bands(v_mps: np.ndarray, ay_mps2: np.ndarray, vehicle: Vehicle, *, band
     return bands
 
 
+def lap_grip_bands(laps, vehicle: Vehicle, **kwargs) -> list[GripBand]:
+    """:func:`grip_bands` over the samples of several laps (objects with ``v_mps`` and ``ay_mps2``)."""
+    return grip_bands(np.concatenate([lap.v_mps for lap in laps]), np.concatenate([lap.ay_mps2 for lap in laps]),
+                      vehicle, **kwargs)
+
+
 def grip_warning(bands: list[GripBand], tolerance: float = 0.10, below_kmh: float = 200.0) -> str | None:
     """One sentence if the model is more than ``tolerance`` below the real envelope in any band under
     ``below_kmh`` (above it, real corners are often taken below the limit: energy, traffic); else None."""

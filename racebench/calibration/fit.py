@@ -25,10 +25,10 @@ from typing import Callable, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
-from racebench.calibration.compare import compare_traces
+from racebench.calibration.compare import compare_traces, speed_at_real_samples
 from racebench.qss_axles import speed_profile
 from racebench.calibration.params import FitSpec, apply
-from racebench.calibration.targets import LapTarget, TraceTarget, line_distance_m
+from racebench.calibration.targets import LapTarget, TraceTarget
 from racebench.errors import InputError
 from racebench.raceline import lap_time_from_speed
 from racebench.vehicle import Vehicle
@@ -75,10 +75,8 @@ def _model(vehicle: Vehicle, target) -> tuple[float, np.ndarray]:
 
 
 def trace_on_samples(target: TraceTarget, v_line: np.ndarray) -> np.ndarray:
-    """The model's speed on the line at the real samples' distances."""
-    s_line = target.line.s_line_m
-    s = line_distance_m(target.line, target.distance_m, float(target.distance_m[-1]))
-    return np.interp(s, np.append(s_line, target.line.length_m), np.append(v_line, v_line[0]))
+    """The model's speed on the target's line at the real samples' distances."""
+    return speed_at_real_samples(target.line.s_line_m, v_line, target.line.length_m, target.distance_m)
 
 
 def predict(vehicle: Vehicle, target, race_factor: float = RACE_TO_QUALIFYING) -> Prediction:

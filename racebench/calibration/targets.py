@@ -154,7 +154,3 @@ def trace_target(track: str, width_m: float, step_m: float = 2.0, driver: str = 
                        f"2026 pre-season testing Sakhir, {lap.driver} lap {lap.lap}")
 
 
-def line_distance_m(line: Raceline, distance_m: np.ndarray, real_length_m: float) -> np.ndarray:
-    """Real distances mapped onto the line's own arc length (both laps scaled to the same length)."""
-    return np.asarray(distance_m, float) * (line.length_m / real_length_m)
-

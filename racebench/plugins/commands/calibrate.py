@@ -12,14 +12,13 @@ import sys
 from pathlib import Path
 
 import click
-import numpy as np
 from rich.console import Console
 from rich.markup import escape
 from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from racebench import hookimpl
-from racebench.calibration.envelope import envelope_notes, grip_bands, grip_warning
+from racebench.calibration.envelope import envelope_notes, grip_warning, lap_grip_bands
 from racebench.calibration.fit import RACE_TO_QUALIFYING, calibrate
 from racebench.calibration.params import check_specs, lookup, parse_fit, set_values
 from racebench.calibration.targets import (fastest_covering_laps, race_lap_time_s, race_target, race_tracks,
@@ -118,8 +117,7 @@ def calibrate_cmd(vehicle_spec, fits, sets, tracks, held, target, factor, prior,
     notes, bands = [], []
     if target == "trace":
         laps = fastest_covering_laps(testing_laps(), targets[0].line.length_m)
-        v, ay = np.concatenate([lap.v_mps for lap in laps]), np.concatenate([lap.ay_mps2 for lap in laps])
-        bands = grip_bands(v, ay, result.vehicle)
+        bands = lap_grip_bands(laps, result.vehicle)
         notes = envelope_notes(bands, f"p90 over {len(laps)} fastest laps of {laps[0].driver}")
     path = write_calibrated(result, out_path, name=name, command=command, notes=notes)
     console.print(fit_table(result))
