@@ -1,8 +1,8 @@
 """The TUM racetrack database: where it is, its track names, loading a circuit, fetching it.
 
 Reads ``tracks/<Name>.csv`` (``# x_m,y_m,w_tr_right_m,w_tr_left_m``) from the first data root
-that has ``tracks/tum-racetrack-database`` (``$RACEBENCH_DATA``, then the user cache, where
-``bench tracks fetch tum`` puts the database). Where ``racelines/<Name>.csv`` exists, it becomes
+that has ``tracks/tum-racetrack-database`` (:mod:`racebench.data`: ``$RACEBENCH_DATA``, the user
+cache where ``bench tracks fetch tum`` puts the database, ``../shared/data`` beside the checkout). Where ``racelines/<Name>.csv`` exists, it becomes
 the track's ``tum-raceline`` line; where the expert-raceline dataset has the track, its line
 becomes ``gt``.
 """
@@ -17,6 +17,8 @@ from racebench.errors import InputError
 from racebench.track import Track, read_numeric_csv, read_track_csv
 
 DB_RELATIVE = "tracks/tum-racetrack-database"
+NOT_INSTALLED = ("the TUM racetrack database is not installed: run 'bench tracks fetch tum' "
+                 f"(or set RACEBENCH_DATA to a folder with {DB_RELATIVE})")
 
 
 def database_dir() -> Path | None:
@@ -33,10 +35,7 @@ def load_track(name: str, step_m: float) -> Track:
     """The circuit ``name`` (``tum:<name>``) on a grid of ``step_m``, with its lines."""
     root = database_dir()
     if root is None:
-        raise InputError(
-            "the TUM racetrack database is not installed: set RACEBENCH_DATA or run "
-            "'bench tracks fetch tum'"
-        )
+        raise InputError(NOT_INSTALLED)
     path = root / "tracks" / f"{name}.csv"
     if not path.is_file():
         raise InputError(f"unknown TUM track '{name}' (known: {', '.join(track_names())})")

@@ -71,7 +71,10 @@ class TrackProvider(Protocol):
     namespace: str
 
     def names(self) -> list[str]:
-        """Track names this provider offers for ``--track all``."""
+        """Track names this provider offers for ``--track all``.
+
+        Raise InputError when the provider's data is not installed, with one line that names the
+        command that installs it: ``bench list``, ``--track all`` and ``--track ns:X`` show it."""
 
     def load(self, name: str, step_m: float) -> Track:
         """The named track on a grid of ``step_m``. Raise InputError for unknown names."""

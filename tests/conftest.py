@@ -1,42 +1,46 @@
-"""Shared fixtures: the data folder from RACEBENCH_DATA, small synthetic tracks, vehicles."""
+"""Shared fixtures: the data folder (found as the CLI finds it), small synthetic tracks, vehicles."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from racebench.data import root_of
 from racebench.track import Track
+from racebench.tumdb import DB_RELATIVE
 from racebench.vehicle import load_vehicle
 
 VEHICLES = Path(__file__).resolve().parents[1] / "racebench" / "plugins" / "vehicles"
 
 
 def data_root() -> Path | None:
-    root = os.environ.get("RACEBENCH_DATA")
-    if root and (Path(root) / "tracks" / "tum-racetrack-database" / "tracks").is_dir():
-        return Path(root)
-    here = Path(__file__).resolve().parents[2] / "shared" / "data"
-    return here if here.is_dir() else None
+    """The data root that holds the TUM database, in racebench.data's lookup order (what the CLI
+    reads: $RACEBENCH_DATA, the user cache, ../shared/data beside the checkout)."""
+    return root_of(DB_RELATIVE)
 
 
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     root = data_root()
     if root is None:
-        pytest.fail("the shared data folder is missing: set RACEBENCH_DATA to ../shared/data")
+        pytest.fail("the shared data folder is missing: put it at ../shared/data or set RACEBENCH_DATA")
     return root
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _session_cache(tmp_path_factory):
+    """Module- and session-scoped fixtures write to a cache of this test session, never the user's."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("RACEBENCH_CACHE", str(tmp_path_factory.mktemp("session-cache")))
+        yield
 
 
 @pytest.fixture(autouse=True)
 def _isolated_cache(tmp_path_factory, monkeypatch):
-    """Each test gets its own user cache; RACEBENCH_DATA points at the shared data."""
+    """Each test gets its own user cache; the data is found in the lookup order, as the CLI finds it."""
     monkeypatch.setenv("RACEBENCH_CACHE", str(tmp_path_factory.mktemp("cache")))
-    root = data_root()
-    if root is not None:
-        monkeypatch.setenv("RACEBENCH_DATA", str(root))
 
 
 def circle_points(radius_m: float, n: int = 400, half_width_m: float = 5.0):
@@ -98,3 +102,12 @@ def tum_archive(shared_data):
         return path
 
     return make
+
+
+@pytest.fixture
+def no_data(monkeypatch, tmp_path):
+    """A machine without the data: no $RACEBENCH_DATA, an empty cache, no folder beside the checkout."""
+    import racebench.data
+
+    monkeypatch.delenv("RACEBENCH_DATA", raising=False)
+    monkeypatch.setattr(racebench.data, "BESIDE_CHECKOUT", tmp_path / "no-shared-data")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +9,7 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from racebench import mincurv as mc
+from racebench.data import root_of
 from racebench.errors import InputError
 from racebench.track import Track
 
@@ -28,11 +28,10 @@ def ellipse(a_m=60.0, b_m=30.0, half_width_m=6.0, n=200) -> Track:
 
 
 def tum_root() -> Path:
-    root = os.environ.get("RACEBENCH_DATA") or str(Path(__file__).resolve().parents[2] / "shared" / "data")
-    db = Path(root) / "tracks" / "tum-racetrack-database"
-    if not (db / "tracks").is_dir():
-        pytest.fail("the TUM database is missing: set RACEBENCH_DATA to ../shared/data")
-    return Path(root)
+    root = root_of("tracks/tum-racetrack-database")
+    if root is None:
+        pytest.fail("the TUM database is missing: put it at ../shared/data or set RACEBENCH_DATA")
+    return root
 
 
 def test_spline_system_matches_scipy_periodic_spline():

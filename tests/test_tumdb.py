@@ -8,9 +8,8 @@ from racebench.errors import InputError
 from racebench.tumdb import fetch_database, load_track, track_names
 
 
-def test_fetch_from_local_archive_into_cache(tum_archive, tmp_path, monkeypatch):
-    archive = tum_archive(tmp_path / "master.zip")
-    monkeypatch.setenv("RACEBENCH_DATA", str(tmp_path / "empty"))  # only the cache remains
+def test_fetch_from_local_archive_into_cache(tum_archive, tmp_path, no_data):
+    archive = tum_archive(tmp_path / "master.zip")  # made from the shared data; then only the cache remains
     folder = fetch_database(str(archive))
     assert sorted(p.name for p in (folder / "tracks").iterdir()) == ["Monza.csv", "Spa.csv"]
     assert (folder / "LICENSE").is_file() and not (folder / "README.md").exists()

@@ -12,6 +12,7 @@ import re
 from pathlib import Path
 from typing import Protocol, runtime_checkable
 
+from racebench.data import LOOKUP_ORDER
 from racebench.dataset.model import Session
 from racebench.errors import InputError
 
@@ -72,7 +73,8 @@ def resolve_source(spec: str, sources: dict[str, object]) -> tuple[TelemetrySour
     source = sources[name]
     location = location or source.default_location()
     if not location:
-        raise InputError(f"telemetry source '{name}' needs a location: --source {name}:PATH")
+        raise InputError(f"telemetry source '{name}' found no data (looked in {LOOKUP_ORDER}): "
+                         f"set RACEBENCH_DATA to the data folder or give --source {name}:PATH")
     return source, location
 
 

@@ -103,6 +103,9 @@ def list_cmd(kind, with_options):
                 describe = getattr(reg.track_providers[ns], "describe", None)
                 table.add_row(name, reg.origin[("track_providers", ns)],
                               escape(describe(name.split(":", 1)[1])) if describe else "")
+            missing = resolver.unavailable()
+            for ns in missing:
+                table.add_row(f"{ns}:<name>", reg.origin[("track_providers", ns)], "[yellow]not installed[/] (see below)")
             for ns, prov in reg.track_providers.items():
                 if hasattr(prov, "accepts"):
                     table.add_row(f"{ns}:<path>", reg.origin[("track_providers", ns)], "any file given by path")
@@ -111,6 +114,9 @@ def list_cmd(kind, with_options):
                 desc = getattr(obj, "help", None) if k == "commands" else getattr(obj, "description", "")
                 table.add_row(escape(name), reg.origin[(k, name)], escape(str(desc or "").split("\n")[0]))
         console.print(table)
+        if k == "tracks":
+            for ns, why in missing.items():
+                console.print(f"[yellow]notice:[/] {ns}: {escape(why)}", highlight=False, soft_wrap=True)
         if with_options and k in ("initializers", "solvers"):
             for name, obj in getattr(reg, k).items():
                 if getattr(obj, "options", ()):

@@ -119,6 +119,16 @@ class TrackResolver:
                 continue
         return names
 
+    def unavailable(self) -> dict[str, str]:
+        """Namespace → why it offers no tracks now (its data is not installed), with the fix."""
+        out = {}
+        for ns, provider in self.registry.track_providers.items():
+            try:
+                provider.names()
+            except RacebenchError as exc:
+                out[ns] = str(exc)
+        return out
+
     def expand(self, specs: str | Iterable[str]) -> list[str]:
         out: list[str] = []
         for spec in split_names(specs):
@@ -134,6 +144,9 @@ class TrackResolver:
             if accepts is not None and accepts(name if sep and ns == ns_ else spec):
                 return f"{ns_}:{name if sep and ns == ns_ else spec}"
         known = self.all_names()
+        missing = self.unavailable()
+        if sep and ns in missing:
+            raise InputError(f"track '{spec}': {missing[ns]}")
         if sep and ns in providers:
             candidates = [n for n in known if n.startswith(f"{ns}:")]
             matches = [n for n in candidates if n.lower() == spec.lower()]
@@ -146,6 +159,7 @@ class TrackResolver:
             raise InputError(f"track name '{spec}' is ambiguous: {', '.join(matches)}")
         close = difflib.get_close_matches(spec, candidates + [n.split(':', 1)[1] for n in candidates], n=1, cutoff=0.6)
         hint = f"; did you mean {close[0]}?" if close else ""
+        hint += "".join(f"; {ns}: {why}" for ns, why in missing.items())
         raise InputError(f"unknown track '{spec}' (see 'bench list tracks'; namespaces: {', '.join(providers)}){hint}")
 
     def load(self, spec: str, step_m: float) -> Track:
@@ -176,8 +190,10 @@ def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initialize
     init_names = _names(registry, "initializers", initializers, plan)
     solver_names = _names(registry, "solvers", solvers, plan)
     track_names = resolver.expand(tracks)
+    missing = resolver.unavailable() if "all" in split_names(tracks) else {}
+    plan.notices += [f"--track all leaves out {ns}: {why}" for ns, why in missing.items()]
     if not track_names:
-        raise InputError("no tracks to run (is the TUM database installed? 'bench tracks fetch tum')")
+        raise InputError("no tracks to run" + "".join(f"; {ns}: {why}" for ns, why in missing.items()))
     vehicle_specs = list(dict.fromkeys(split_names(vehicles) or [AUTO_VEHICLE]))
     sweeps = option_sweeps(options or {})
     parsed = [_parse_options(registry, init_names, solver_names, combo) for combo in sweeps]

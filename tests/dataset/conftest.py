@@ -5,16 +5,17 @@ whole numbers of 1/10 m, interpolated points between them), with GPS noise."""
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from racebench.data import root_of
 from racebench.plugins.tracks.builtin import BuiltinTracks
 
-DATA = Path(os.environ.get("RACEBENCH_DATA", Path(__file__).resolve().parents[3] / "shared" / "data"))
+DATA = root_of("tracks/tum-racetrack-database") or Path("../shared/data")
+"""The data root the CLI reads (racebench.data's lookup order)."""
 THETA_DEG = 37.0
 SCALE = 0.1
 OFFSET_M = np.array([-3000.0, 8000.0])

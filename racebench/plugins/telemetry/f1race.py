@@ -9,7 +9,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from racebench.data import find_data
+from racebench.data import LOOKUP_ORDER, find_data
 from racebench.dataset.model import Session, lap_positions, timing_frame
 from racebench.dataset.sources import read_json
 from racebench.errors import InputError
@@ -102,7 +102,9 @@ def _status(value) -> str | None:
     return match.group(1) if match else None
 
 
-def _root(location: str) -> Path:
+def _root(location: str | None) -> Path:
+    if not location:
+        raise InputError(f"f1-race: no telemetry folder given and none found (looked in {LOOKUP_ORDER})")
     root = Path(location).expanduser()
     if not root.is_dir():
         raise InputError(f"{root}: telemetry folder does not exist")

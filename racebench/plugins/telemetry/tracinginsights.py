@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from racebench.data import find_data
+from racebench.data import LOOKUP_ORDER, find_data
 from racebench.dataset.model import Session, gaps_at_line, lap_positions, timing_frame
 from racebench.dataset.sources import EVENT_NAMES, read_json, track_from_folder_name
 from racebench.errors import InputError
@@ -125,7 +125,9 @@ def _timing_rows(path: Path, driver: str) -> list[dict]:
     return rows
 
 
-def _dir(location: str) -> Path:
+def _dir(location: str | None) -> Path:
+    if not location:
+        raise InputError(f"tracinginsights: no telemetry folder given and none found (looked in {LOOKUP_ORDER})")
     root = Path(location).expanduser()
     if not root.is_dir():
         raise InputError(f"{root}: telemetry folder does not exist")

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 from racebench import hookimpl
 from racebench.track import Track
-from racebench.tumdb import load_track, track_names
+from racebench.errors import InputError
+from racebench.tumdb import NOT_INSTALLED, database_dir, load_track, track_names
 
 
 class TumTracks:
     namespace = "tum"
 
     def names(self) -> list[str]:
+        if database_dir() is None:
+            raise InputError(NOT_INSTALLED)
         return track_names()
 
     def describe(self, name: str) -> str:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -94,10 +92,7 @@ def test_clarabel_failure_is_a_failed_result_with_clarabels_status(registry, f1)
 
 
 @pytest.mark.parametrize("name", ["Spielberg", "Norisring"])
-def test_tum_track_mc_line_is_faster_than_the_centerline(registry, f1, name):
-    root = os.environ.get("RACEBENCH_DATA") or str(Path(__file__).resolve().parents[4] / "shared" / "data")
-    if not (Path(root) / "tracks" / "tum-racetrack-database").is_dir():
-        pytest.fail("the TUM database is missing: set RACEBENCH_DATA to ../shared/data")
+def test_tum_track_mc_line_is_faster_than_the_centerline(registry, f1, name, shared_data):
     track = registry.track_providers["tum"].load(name, 2.0)
     seed = Raceline(track, np.zeros(track.n_points))
     res = registry.solvers["mincurv"].solve(seed, f1, resolve(registry.solvers["mincurv"], {}))

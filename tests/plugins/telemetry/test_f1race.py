@@ -1,17 +1,16 @@
 """``f1-race``: the shared per-circuit race laps (lap_<N>.json + meta.json)."""
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from racebench.data import find_data
 from racebench.errors import InputError
 from racebench.plugins.telemetry.f1race import F1RaceLaps
 
-DATA = Path(os.environ.get("RACEBENCH_DATA", Path(__file__).resolve().parents[4] / "shared" / "data"))
-RACE = DATA / "telemetry" / "f1-2025-race"
+RACE = find_data("telemetry/f1-2025-race") or Path("../shared/data/telemetry/f1-2025-race")
 needs_race = pytest.mark.skipif(not RACE.is_dir(), reason=f"needs {RACE}")
 
 

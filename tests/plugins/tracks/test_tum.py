@@ -40,8 +40,7 @@ def test_unknown_track(shared_data):
         TumTracks().load("Monaco", 2.0)
 
 
-def test_missing_database(monkeypatch, tmp_path):
-    monkeypatch.setenv("RACEBENCH_DATA", str(tmp_path))
-    assert TumTracks().names() == []
-    with pytest.raises(InputError, match="bench tracks fetch tum"):
-        TumTracks().load("Monza", 2.0)
+def test_missing_database(no_data):
+    for call in (TumTracks().names, lambda: TumTracks().load("Monza", 2.0)):
+        with pytest.raises(InputError, match="not installed: run 'bench tracks fetch tum'"):
+            call()
