@@ -6,6 +6,7 @@ library and uses the harness (registry, result folders, planning) to find or com
 
 from __future__ import annotations
 
+import re
 import sys
 import time
 from pathlib import Path
@@ -27,6 +28,9 @@ from racebench.harness.plugins import load_registry
 from racebench.harness.results import ResultStore
 
 console = Console(width=None if sys.stdout.isatty() else 160)
+EXIT_INCOMPLETE = 1
+"""``bench drive``'s exit status when fewer laps than ``--laps`` were driven (the car left the line,
+stopped, or no lap was completed in time)."""
 
 
 def session_options(fn):
@@ -143,19 +147,21 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
     """Publish a line on zenoh: from a results run, or computed on the spot.
 
     \b
-      bench stream --from-run results/drive-table --track builtin:roboracer-l   fastest ok line there
+      bench stream --from-run results/bridge --track builtin:roboracer-l       fastest ok line there
       bench stream --track builtin:roboracer-l --init cl --solver qss            computed now
       bench stream ... --ros both      also CDR f110_msgs/WpntArray + nav_msgs/Path for ROS 2
     """
     if period_s < 0:
         raise InputError(f"--period must be ≥ 0 (got {period_s})")
+    if duration_s is not None and not duration_s > 0:
+        raise InputError(f"--duration must be > 0 seconds (got {duration_s})")
     if option_pairs and run_dir is not None:
         raise InputError("--option: only when computing a line (without --from-run)")
     cfg = _session_config(mode, listen, connect, multicast)  # bad endpoints fail before any work
     targets = RosTargets(flavor=ros, waypoints_topic=waypoints_topic, path_topic=path_topic,
                          domain_id=domain_id, namespace=namespace)
     targets.keys()
-    if key:
+    if key is not None:
         check_key(key, "--key")
     registry = load_registry()
     if run_dir is not None:
@@ -169,7 +175,7 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
         with console.status(f"computing {init or 'cl'} → {solver or 'qss'} on {track}"):
             msg = compute_line(registry, track, vehicle, init or "cl", solver or "qss", step_m,
                                _pairs(option_pairs))
-    key = key or default_key(msg.meta.vehicle)
+    key = key if key is not None else default_key(msg.meta.vehicle)
     m = msg.meta
     console.print(f"line: {m.track} · {m.vehicle} · {m.initializer} → {m.solver}, lap {m.lap_time_s:.3f} s, "
                   f"{msg.n_points} points, {msg.length_m:.2f} m" + (f", run {m.run_key}" if m.run_key else ""),
@@ -190,6 +196,12 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
 
 
 # ---------------------------------------------------------------------------- drive
+def safe_name(name: str) -> str:
+    """``name`` as one safe file-name / key chunk: characters outside [A-Za-z0-9_-] become ``_``
+    (a vehicle TOML's ``name = "../../x"`` must not put the PNG outside results/)."""
+    return re.sub(r"[^A-Za-z0-9_-]", "_", name) or "car"
+
+
 def lap_table(laps: list[LapResult]) -> Table:
     table = Table(title="laps", title_justify="left")
     for col in ("lap", "time [s]", "mean speed [m/s]", "|e| mean ± std [m]", "|e| max [m]", "off track", "line"):
@@ -217,16 +229,20 @@ def lap_table(laps: list[LapResult]) -> Table:
 def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path, mode, listen, connect, multicast):
     """Subscribe to a line and drive it with the simulated car (predictive pure pursuit).
 
-    A new line published during the run is taken over at the next start-line crossing.
+    A new line published during the run is taken over at the next start-line crossing. Exit
+    status 0 when all ``--laps`` were driven, 1 when fewer were (the car left the line or
+    stopped), 2 on bad input.
     """
     from racebench.bridge.controller import ControllerConfig
     from racebench.bridge.model import ModelConfig
     from racebench.bridge.plot import plot_drive
     from racebench.bridge.subscriber import LineSubscriber
 
+    if key is not None:
+        check_key(key, "--key")
     registry = load_registry()
     veh = registry.vehicle(vehicle)
-    key = key or default_key(veh.name)
+    key = key if key is not None else default_key(veh.name)
     cfg = _session_config(mode, listen, connect, multicast)
     with open_session(cfg) as session, LineSubscriber(session, key) as sub:
         with console.status(f"waiting for a line on {key}"):
@@ -264,9 +280,13 @@ def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path,
         console.print(f"[red]stopped:[/] {result.aborted}", highlight=False)
     console.print(f"link: {stats.received} samples, {stats.gaps} gap(s), {stats.restarts} restart(s), "
                   f"{stats.corrupt} corrupt", highlight=False)
-    png_path = png_path or Path("results") / f"drive-{veh.name}.png"
+    png_path = png_path or Path("results") / f"drive-{safe_name(veh.name)}.png"
     plot_drive(result, png_path, title=f"{m.track} · {m.initializer} → {m.solver} · {veh.name}", track=track)
     console.print(f"plot → {png_path}", highlight=False)
+    if len(result.laps) < laps:
+        console.print(f"[red]incomplete:[/] {len(result.laps)} of {laps} laps driven (exit {EXIT_INCOMPLETE})",
+                      highlight=False)
+        click.get_current_context().exit(EXIT_INCOMPLETE)
 
 
 @hookimpl
