@@ -21,6 +21,8 @@ from dataclasses import asdict, dataclass
 from racebench.errors import InputError
 
 _CHUNK = re.compile(r"^[A-Za-z0-9_.\-:%@]+$")
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+MAX_ATTACHMENT_BYTES = 4096
 
 
 def check_key(key: str, what: str = "key") -> str:
@@ -97,7 +99,7 @@ class Attachment:
     publisher_id: str
     """Random per publisher instance: a new id means the publisher restarted."""
     seq: int
-    """0, 1, 2, ... per publisher; a jump means lost samples."""
+    """1, 2, 3, ... per publisher; a jump means lost samples."""
     stamp_ns: int
     """Publication time, ns since the UNIX epoch."""
     sha256: str
@@ -108,14 +110,39 @@ class Attachment:
         return json.dumps(asdict(self), separators=(",", ":")).encode()
 
     @classmethod
-    def from_bytes(cls, data: bytes | None) -> "Attachment | None":
+    def parse(cls, data: bytes | None) -> "Attachment":
+        """The attachment of a received sample, every field checked; InputError names the first
+        one that is missing or wrong (``seq``/``stamp_ns`` integers in 0..2⁶³−1, ``sha256`` 64 hex
+        digits, ``publisher_id`` 1..64 characters)."""
         if not data:
-            return None
+            raise InputError("attachment: missing")
+        if len(data) > MAX_ATTACHMENT_BYTES:
+            raise InputError(f"attachment: {len(data)} bytes, above the limit of {MAX_ATTACHMENT_BYTES}")
         try:
             d = json.loads(data)
-            return cls(str(d["publisher_id"]), int(d["seq"]), int(d["stamp_ns"]), str(d["sha256"]),
-                       str(d.get("encoding", "json")))
-        except (ValueError, KeyError, TypeError):
+        except (ValueError, RecursionError):
+            raise InputError("attachment: not JSON") from None
+        if not isinstance(d, dict):
+            raise InputError("attachment: must be a JSON object")
+        pid, sha, enc = d.get("publisher_id"), d.get("sha256"), d.get("encoding", "json")
+        if not isinstance(pid, str) or not 1 <= len(pid) <= 64:
+            raise InputError("attachment: publisher_id must be a string of 1..64 characters")
+        for name in ("seq", "stamp_ns"):
+            v = d.get(name)
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**63:
+                raise InputError(f"attachment: {name} must be an integer in 0..2^63-1 (got {str(v)[:40]!r})")
+        if not isinstance(sha, str) or not _SHA256.fullmatch(sha):
+            raise InputError("attachment: sha256 must be 64 lowercase hex digits")
+        if not isinstance(enc, str) or len(enc) > 32:
+            raise InputError("attachment: encoding must be a short string")
+        return cls(pid, d["seq"], d["stamp_ns"], sha, enc)
+
+    @classmethod
+    def from_bytes(cls, data: bytes | None) -> "Attachment | None":
+        """:meth:`parse`, or None where it fails."""
+        try:
+            return cls.parse(data)
+        except InputError:
             return None
 
 

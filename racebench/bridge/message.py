@@ -20,6 +20,13 @@ REP 103 (0 = +x, counter-clockwise positive, in [−π, π)); ``kappa_radpm`` it
 turn positive); ``d_m`` the lateral offset of the line from the track's reference line (left
 positive); ``d_left_m`` / ``d_right_m`` the room from the line to the left / right border
 (measured along the reference line's normal).
+
+A received message is input from the network: :meth:`LineMessage.from_json` checks every field's
+type (metadata strings of at most ``MAX_META_CHARS`` characters, ``lap_time_s`` a finite number
+> 0 or null, columns lists of numbers), and every message, however made, has finite columns of
+one length in ``3..MAX_POINTS`` and speeds ``vx_mps`` > 0. A payload above ``MAX_PAYLOAD_BYTES``
+is refused before it is parsed. Each violation is one :class:`~racebench.errors.InputError`
+naming the field.
 """
 
 from __future__ import annotations
@@ -36,6 +43,12 @@ from racebench.raceline import Raceline
 
 SCHEMA = "racebench.raceline/1"
 COLUMNS = ("s_m", "x_m", "y_m", "psi_rad", "kappa_radpm", "vx_mps", "ax_mps2", "d_m", "d_left_m", "d_right_m")
+MAX_POINTS = 100_000
+"""Most points a line may have (a 5 km track at 5 cm: 100 000)."""
+MAX_PAYLOAD_BYTES = 32 * 1024 * 1024
+"""Largest JSON payload parsed (100 000 points are about 20 MB)."""
+MAX_META_CHARS = 256
+_META_STRINGS = ("track", "vehicle", "initializer", "solver", "run_key", "created_utc", "frame_id")
 
 
 @dataclass(frozen=True)
@@ -65,8 +78,18 @@ class LineMessage:
             raise InputError(f"line message: missing column(s) {', '.join(missing)}")
         cols = {c: np.asarray(self.columns[c], float) for c in COLUMNS}
         n = len(cols["s_m"])
-        if n < 3 or any(v.shape != (n,) for v in cols.values()):
-            raise InputError(f"line message: columns must be 1-D arrays of one length ≥ 3 (s_m has {n})")
+        if not 3 <= n <= MAX_POINTS or any(v.shape != (n,) for v in cols.values()):
+            raise InputError(f"line message: columns must be 1-D arrays of one length in 3..{MAX_POINTS} "
+                             f"(s_m has {n})")
+        for name, v in cols.items():
+            bad = np.flatnonzero(~np.isfinite(v))
+            if len(bad):
+                raise InputError(f"line message: column {name}: {len(bad)} value(s) not finite (NaN/Infinity), "
+                                 f"first at index {bad[0]}")
+        slow = np.flatnonzero(cols["vx_mps"] <= 0)
+        if len(slow):
+            raise InputError(f"line message: column vx_mps: speeds must be > 0 (got {cols['vx_mps'][slow[0]]:g} "
+                             f"at index {slow[0]}, {len(slow)} such point(s))")
         object.__setattr__(self, "columns", cols)
 
     def __getattr__(self, name):
@@ -94,18 +117,61 @@ class LineMessage:
 
     @classmethod
     def from_json(cls, data: bytes | str) -> "LineMessage":
+        """The message of a JSON payload, every field checked (see the module docstring)."""
+        if len(data) > MAX_PAYLOAD_BYTES:
+            raise InputError(f"line message: {len(data)} bytes, above the limit of {MAX_PAYLOAD_BYTES}")
         try:
             body = json.loads(data)
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise InputError(f"line message: not valid JSON ({exc})") from None
+        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
+            raise InputError(f"line message: not valid JSON ({str(exc)[:200]})") from None
         if not isinstance(body, dict) or body.get("schema") != SCHEMA:
             raise InputError(f"line message: schema must be '{SCHEMA}'")
-        meta = {k: v for k, v in body.get("meta", {}).items() if k in LineMeta.__dataclass_fields__}
-        return cls(LineMeta(**meta), {c: np.asarray(v, float) for c, v in body.get("columns", {}).items()})
+        columns = body.get("columns")
+        if not isinstance(columns, dict):
+            raise InputError("line message: columns must be an object of column name → list of numbers")
+        msg = cls(_meta_from_json(body.get("meta", {})), {c: _column_from_json(c, columns.get(c)) for c in COLUMNS})
+        n = body["meta"].get("n_points") if isinstance(body.get("meta"), dict) else None
+        if n is not None and n != msg.n_points:
+            raise InputError(f"line message: meta.n_points is {n!r} but the columns have {msg.n_points} points")
+        return msg
 
     def content_hash(self) -> str:
         """SHA-256 of the JSON encoding: equal on both ends of a link."""
         return hashlib.sha256(self.to_json()).hexdigest()
+
+
+def _meta_from_json(meta) -> LineMeta:
+    """``meta`` checked field by field: strings are strings, lap_time_s a finite number > 0 or null."""
+    if not isinstance(meta, dict):
+        raise InputError("line message: meta must be an object")
+    out = {}
+    for name in _META_STRINGS:
+        value = meta.get(name, LineMeta.__dataclass_fields__[name].default)
+        if not isinstance(value, str) or len(value) > MAX_META_CHARS:
+            raise InputError(f"line message: meta.{name} must be a string of at most {MAX_META_CHARS} characters "
+                             f"(got {type(value).__name__}{'' if not isinstance(value, str) else f' of {len(value)}'})")
+        out[name] = value
+    lap = meta.get("lap_time_s")
+    if lap is not None and (isinstance(lap, bool) or not isinstance(lap, (int, float)) or not np.isfinite(lap)
+                            or lap <= 0):
+        raise InputError(f"line message: meta.lap_time_s must be a finite number > 0 or null (got {str(lap)[:40]!r})")
+    return LineMeta(**out, lap_time_s=None if lap is None else float(lap))
+
+
+def _column_from_json(name: str, values) -> np.ndarray:
+    """One column: a JSON list of numbers (integers or floats) → a float array."""
+    if values is None:
+        raise InputError(f"line message: missing column {name}")
+    if not isinstance(values, list) or len(values) > MAX_POINTS:
+        raise InputError(f"line message: column {name} must be a list of at most {MAX_POINTS} numbers")
+    try:
+        arr = np.asarray(values) if values else np.zeros(0)
+    except (ValueError, TypeError, OverflowError):  # ragged nesting
+        raise InputError(f"line message: column {name} must be a flat list of numbers (got a ragged list)") from None
+    if arr.ndim != 1 or arr.dtype.kind not in "iuf":
+        raise InputError(f"line message: column {name} must be a flat list of numbers (got {arr.dtype.name} "
+                         f"of shape {arr.shape})")
+    return arr.astype(float)
 
 
 def now_utc() -> str:

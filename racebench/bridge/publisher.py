@@ -92,7 +92,7 @@ class LinePublisher:
         self.publisher_id = uuid.uuid4().hex[:16]
         self._gid = uuid.UUID(hex=uuid.uuid4().hex).bytes
         self._lock = threading.Lock()
-        self._seq = -1
+        self._seq = 0  # the first sample is 1, as in rmw_zenoh
         self._latest: tuple[bytes, bytes] | None = None  # payload, attachment of the racebench key
         self._latest_msg: LineMessage | None = None
         self._declared: list = []
@@ -134,7 +134,7 @@ class LinePublisher:
 
     @property
     def sequence(self) -> int:
-        """The sequence number of the last sample sent (−1 before the first)."""
+        """The sequence number of the last sample sent (1, 2, ...; 0 before the first)."""
         return self._seq
 
     def publish(self, msg: LineMessage, *, sequence: int | None = None) -> Attachment:

@@ -8,9 +8,23 @@
 
 On start it asks the planner for its current line (a zenoh query), so a controller that starts
 after the planner still gets it; it asks again whenever the planner's liveliness token appears
-(a restarted planner). Every sample's attachment is checked: a payload whose SHA-256 does not
-match is rejected (``stats.corrupt``); a jump in the sequence number of one publisher counts as
-a gap (``stats.gaps``, ``stats.lost``); a new publisher id is a restart (``stats.restarts``).
+(a restarted planner).
+
+Every sample is input from the network and checked before it changes any state; a rejected
+sample counts in ``stats.corrupt`` with its reason in ``stats.events``: an attachment that does not
+parse (:meth:`Attachment.parse`), a payload above the size limit or whose SHA-256 does not match,
+a message that fails the schema (:meth:`LineMessage.from_json`), and a sequence number more than
+``MAX_SEQ_JUMP`` ahead of its publisher's last one (a spoofed sample or a restart that kept its id:
+it never becomes the baseline, so it cannot make the real samples look like duplicates; after the
+planner's liveliness token went away and came back, the next sample re-bases the sequence).
+
+A smaller jump of one publisher's sequence counts as a gap (``stats.gaps``, ``stats.lost``). A new
+publisher id after the planner's liveliness token went away is a restart (``stats.restarts``); a
+new id while the previous planner is still up, or an earlier publisher that comes back, is a
+conflict (``stats.conflicts``: two planners on one key, or a restart without liveliness): its line
+is taken (the newest sample wins) and the event names both publishers. Zenoh access control
+(ACL, TLS) is what keeps a stranger from publishing at all; see docs/bridge.md.
+
 ``on_update(update)`` runs on a zenoh thread whenever the line's content changes (not for
 heartbeats that repeat it); keep it short.
 """
@@ -20,14 +34,19 @@ from __future__ import annotations
 import hashlib
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from racebench.bridge.keys import Attachment, check_key, liveliness_key
-from racebench.bridge.message import LineMessage
+from racebench.bridge.message import MAX_PAYLOAD_BYTES, LineMessage
 from racebench.errors import InputError
+
+MAX_SEQ_JUMP = 100_000
+"""Largest forward jump of one publisher's sequence number taken as loss (at the default 1 s
+heartbeat: 28 hours of lost samples); a larger one is rejected."""
 
 
 @dataclass(frozen=True)
@@ -59,9 +78,12 @@ class LinkStats:
     lost: int = 0
     corrupt: int = 0
     restarts: int = 0
+    conflicts: int = 0
+    """Samples from a second publisher on the key (see the module docstring)."""
     lines: int = 0
     """Distinct line contents taken (on_update calls)."""
-    events: list[str] = field(default_factory=list)
+    events: deque[str] = field(default_factory=lambda: deque(maxlen=200))
+    """What happened, newest last (the last 200 events)."""
 
 
 class LineSubscriber:
@@ -78,6 +100,9 @@ class LineSubscriber:
         self._last_seen_ns: int | None = None
         self._last: tuple[str, int] | None = None  # publisher id, seq
         self._alive = False
+        self._planner_left = False  # the liveliness token went away since the last sample
+        self._rebase = False  # ... and came back: the next sequence number is a new baseline
+        self._retired: set[str] = set()  # publisher ids that were replaced by another
         self.stats = LinkStats()
         self._closed = threading.Event()
         self._declared = [session.declare_subscriber(self.key, self._on_sample)]
@@ -135,51 +160,96 @@ class LineSubscriber:
         att = sample.attachment.to_bytes() if sample.attachment is not None else None
         self._take(sample.payload.to_bytes(), att, "sample")
 
+    def _reject(self, reason: str) -> None:
+        """Count a sample as corrupt (caller holds the lock)."""
+        self.stats.corrupt += 1
+        self.stats.events.append(f"corrupt: {reason}")
+        self._cond.notify_all()
+
     def _take(self, payload: bytes, att_bytes: bytes | None, via: str) -> None:
-        att = Attachment.from_bytes(att_bytes)
+        """Check one sample and take its line; never raises (it runs on a zenoh thread)."""
         now = time.time_ns()
+        update = None
         with self._cond:
             self.stats.received += 1
-            if att is None or hashlib.sha256(payload).hexdigest() != att.sha256:
-                self.stats.corrupt += 1
-                self.stats.events.append("corrupt: payload does not match its sha256 (or no attachment)")
-                self._cond.notify_all()
-                return
-            if self._last is not None and self._last[0] == att.publisher_id:
-                if att.seq <= self._last[1]:
-                    self.stats.duplicates += 1
+            try:
+                if len(payload) > MAX_PAYLOAD_BYTES:
+                    raise InputError(f"payload of {len(payload)} bytes, above the limit of {MAX_PAYLOAD_BYTES}")
+                att = Attachment.parse(att_bytes)
+                if hashlib.sha256(payload).hexdigest() != att.sha256:
+                    raise InputError("payload does not match its sha256")
+                if not self._sequence_ok(att, via):
                     self._cond.notify_all()
                     return
-                if att.seq > self._last[1] + 1:
-                    missed = att.seq - self._last[1] - 1
-                    self.stats.gaps += 1
-                    self.stats.lost += missed
-                    self.stats.events.append(f"gap: {missed} sample(s) lost before seq {att.seq}")
-            elif self._last is not None:
-                self.stats.restarts += 1
-                self.stats.events.append(f"restart: publisher {self._last[0]} → {att.publisher_id}")
+                changed = self._latest is None or self._latest.content_hash != att.sha256
+                msg = LineMessage.from_json(payload) if changed else None
+            except InputError as exc:
+                self._reject(str(exc))
+                return
+            except Exception as exc:  # anything else a hostile sample provokes: still one counted reason
+                self._reject(f"{type(exc).__name__}: {str(exc)[:200]}")
+                return
+            self._note_publisher(att)
             self._last = (att.publisher_id, att.seq)
             self._last_seen_ns = now
-            changed = self._latest is None or self._latest.content_hash != att.sha256
-            if changed:
-                try:
-                    msg = LineMessage.from_json(payload)
-                except InputError as exc:
-                    self.stats.corrupt += 1
-                    self.stats.events.append(f"corrupt: {exc}")
-                    self._cond.notify_all()
-                    return
+            if msg is not None:
                 update = LineUpdate(msg, att, now, via)
                 self._latest = update
                 self.stats.lines += 1
             self._cond.notify_all()
-        if changed and self._on_update is not None:
+        if update is not None and self._on_update is not None:
             self._on_update(update)
+
+    def _sequence_ok(self, att: Attachment, via: str) -> bool:
+        """False for a duplicate; InputError for a jump too large to be loss (caller holds the lock)."""
+        if self._last is None or self._last[0] != att.publisher_id:
+            return True
+        last = self._last[1]
+        if att.seq <= last:
+            self.stats.duplicates += 1
+            return False
+        jump = att.seq - last
+        if jump > MAX_SEQ_JUMP and not self._rebase:
+            raise InputError(f"seq jumps from {last} to {att.seq} on publisher {att.publisher_id} (more than "
+                             f"{MAX_SEQ_JUMP}): a spoofed sample or a restart that kept its id; not taken")
+        if jump > 1 and not self._rebase:
+            self.stats.gaps += 1
+            self.stats.lost += jump - 1
+            self.stats.events.append(f"gap: {jump - 1} sample(s) lost before seq {att.seq}")
+        return True
+
+    def _note_publisher(self, att: Attachment) -> None:
+        """Restart or conflict when the publisher id changes (caller holds the lock)."""
+        self._rebase = False
+        if self._last is None or self._last[0] == att.publisher_id:
+            if self._alive:
+                self._planner_left = False
+            return
+        old, new = self._last[0], att.publisher_id
+        if new in self._retired:
+            self.stats.conflicts += 1
+            self.stats.events.append(f"conflict: publisher {new} is back after {old} took over: two planners "
+                                     f"publish on '{self.key}'")
+        elif self._planner_left:
+            self.stats.restarts += 1
+            self.stats.events.append(f"restart: publisher {old} → {new}")
+        else:
+            self.stats.conflicts += 1
+            self.stats.events.append(f"conflict: publisher {new} on '{self.key}' while {old} is still up "
+                                     "(a second planner, or a restart without liveliness)")
+        self._retired.add(old)
+        self._retired.discard(new)
+        self._planner_left = False
 
     def _on_liveliness(self, sample) -> None:
         import zenoh
 
-        self._alive = sample.kind == zenoh.SampleKind.PUT
+        with self._cond:
+            self._alive = sample.kind == zenoh.SampleKind.PUT
+            if not self._alive:
+                self._planner_left = True
+            elif self._planner_left:
+                self._rebase = True  # back after it was gone: its next sequence number is the new baseline
         if self._alive:
             self._query_async()
 

@@ -27,8 +27,8 @@ def test_received_line_equals_sent_and_gap_is_detected():
         assert got.content_hash == sent == got.message.content_hash()
         assert got.message.to_json() == circle_message(v_mps=2.0).to_json()  # same content, byte for byte
         assert sub.planner_alive and sub.age_s() < 10.0 and not sub.is_stale(10.0) and sub.is_stale(0.0)
-        # sequence 0 was sent; 3 now: 1 and 2 are missing
-        pub.ask("publish 2.0 3")
+        # sequence 1 was sent; 4 now: 2 and 3 are missing
+        pub.ask("publish 2.0 4")
         assert sub.wait_for(lambda s: s.stats.gaps == 1, 10.0), sub.stats
         assert sub.stats.lost == 2 and sub.stats.lines == 1  # same content: no new line
         assert sub.stats.corrupt == 0 and sub.stats.restarts == 0

@@ -80,3 +80,34 @@ def test_bridge_library_does_not_import_harness_or_plugins():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env(), cwd=ROOT,
                           timeout=60)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_schema_checks_name_the_field():
+    import json
+
+    good = json.loads(circle_message(n=10).to_json())
+    assert LineMessage.from_json(json.dumps(good)).meta.lap_time_s == pytest.approx(good["meta"]["lap_time_s"])
+    cases = [({"meta": {**good["meta"], "lap_time_s": True}}, "meta.lap_time_s"),
+             ({"meta": {**good["meta"], "lap_time_s": -1}}, "meta.lap_time_s"),
+             ({"meta": {**good["meta"], "run_key": "k" * 300}}, "meta.run_key must be a string of at most 256"),
+             ({"meta": {**good["meta"], "n_points": 11}}, "meta.n_points is 11 but the columns have 10"),
+             ({"columns": {**good["columns"], "y_m": [[1.0]] * 10}}, "column y_m must be a flat list"),
+             ({"columns": {**good["columns"], "y_m": [1.0] * 9}}, "one length in 3..100000"),
+             ({"columns": {k: v for k, v in good["columns"].items() if k != "d_m"}}, "missing column d_m")]
+    for change, reason in cases:
+        with pytest.raises(InputError, match=reason.replace("(", r"\(").replace(".", r"\.")):
+            LineMessage.from_json(json.dumps({**good, **change}))
+    with pytest.raises(InputError, match=r"column vx_mps: 1 value\(s\) not finite"):
+        LineMessage(LineMeta(), {**circle_message().columns, "vx_mps": np.r_[np.inf, np.ones(199)]})
+
+
+def test_attachment_fields_are_checked():
+    good = Attachment("p1", 7, 123, "ab" * 32)
+    assert Attachment.parse(good.to_bytes()) == good
+    for raw, reason in ((b'{"publisher_id": "p1", "seq": true, "stamp_ns": 1, "sha256": "' + b"ab" * 32 + b'"}', "seq"),
+                        (b'{"publisher_id": "p1", "seq": -1, "stamp_ns": 1, "sha256": "' + b"ab" * 32 + b'"}', "seq"),
+                        (b'{"publisher_id": "", "seq": 1, "stamp_ns": 1, "sha256": "' + b"ab" * 32 + b'"}', "publisher_id"),
+                        (b'{"publisher_id": "p1", "seq": 1, "stamp_ns": 1, "sha256": "AB"}', "sha256"),
+                        (b"x" * 5000, "above the limit of 4096"), (None, "missing")):
+        with pytest.raises(InputError, match=reason):
+            Attachment.parse(raw)

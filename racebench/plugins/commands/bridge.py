@@ -13,6 +13,7 @@ from pathlib import Path
 
 import click
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from racebench.bridge.drive import LapResult, drive as drive_laps
@@ -192,7 +193,7 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
                 time.sleep(0.1 if deadline is None else max(min(0.1, deadline - time.monotonic()), 0.0))
         except KeyboardInterrupt:
             pass
-        console.print(f"stopped after {pub.sequence + 1} samples")
+        console.print(f"stopped after {pub.sequence} samples")
 
 
 # ---------------------------------------------------------------------------- drive
@@ -279,7 +280,9 @@ def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path,
     if result.aborted:
         console.print(f"[red]stopped:[/] {result.aborted}", highlight=False)
     console.print(f"link: {stats.received} samples, {stats.gaps} gap(s), {stats.restarts} restart(s), "
-                  f"{stats.corrupt} corrupt", highlight=False)
+                  f"{stats.corrupt} corrupt, {stats.conflicts} conflict(s)", highlight=False)
+    for event in [e for e in stats.events if e.startswith(("corrupt", "conflict"))][-5:]:
+        console.print(f"  [yellow]{escape(event)}[/]", highlight=False)
     png_path = png_path or Path("results") / f"drive-{safe_name(veh.name)}.png"
     plot_drive(result, png_path, title=f"{m.track} · {m.initializer} → {m.solver} · {veh.name}", track=track)
     console.print(f"plot → {png_path}", highlight=False)
