@@ -35,7 +35,10 @@ stopped, or no lap was completed in time)."""
 
 
 def session_options(fn):
-    """--mode, --listen, --connect, --multicast/--no-multicast."""
+    """--mode, --listen, --connect, --multicast/--no-multicast, --zenoh-config."""
+    fn = click.option("--zenoh-config", "zenoh_config", type=click.Path(dir_okay=False, path_type=Path), default=None,
+                      help="Zenoh configuration file (JSON5) to start from: access control, TLS/mTLS "
+                           "(docs/bridge.md). Options given here override it.")(fn)
     fn = click.option("--multicast/--no-multicast", default=True, show_default=True,
                       help="Multicast scouting (find peers on the LAN).")(fn)
     fn = click.option("--connect", multiple=True, metavar="ENDPOINT",
@@ -47,8 +50,17 @@ def session_options(fn):
     return fn
 
 
-def _session_config(mode, listen, connect, multicast) -> SessionConfig:
-    return SessionConfig(mode=mode, listen=tuple(listen), connect=tuple(connect), multicast_scouting=multicast)
+def _session_config(mode, listen, connect, multicast, zenoh_config) -> SessionConfig:
+    """The session settings; with a config file, --mode / --multicast only where given on the command line.
+    The configuration is built once here, so that a bad file or endpoint fails before any work."""
+    given = click.get_current_context().get_parameter_source
+    if zenoh_config is not None:
+        mode = mode if given("mode") != click.core.ParameterSource.DEFAULT else None
+        multicast = multicast if given("multicast") != click.core.ParameterSource.DEFAULT else None
+    cfg = SessionConfig(mode=mode, listen=tuple(listen), connect=tuple(connect), multicast_scouting=multicast,
+                        config_file=None if zenoh_config is None else str(zenoh_config))
+    cfg.zenoh_config()
+    return cfg
 
 
 # ---------------------------------------------------------------------------- finding a line
@@ -144,7 +156,7 @@ def _pairs(pairs: tuple[str, ...]) -> dict[str, str]:
 @click.option("--duration", "duration_s", type=float, default=None, help="Stop after this many seconds (default: Ctrl-C).")
 @session_options
 def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs, key, ros, domain_id, namespace, waypoints_topic,
-           path_topic, period_s, duration_s, mode, listen, connect, multicast):
+           path_topic, period_s, duration_s, mode, listen, connect, multicast, zenoh_config):
     """Publish a line on zenoh: from a results run, or computed on the spot.
 
     \b
@@ -158,7 +170,7 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
         raise InputError(f"--duration must be > 0 seconds (got {duration_s})")
     if option_pairs and run_dir is not None:
         raise InputError("--option: only when computing a line (without --from-run)")
-    cfg = _session_config(mode, listen, connect, multicast)  # bad endpoints fail before any work
+    cfg = _session_config(mode, listen, connect, multicast, zenoh_config)  # a bad file fails before any work
     targets = RosTargets(flavor=ros, waypoints_topic=waypoints_topic, path_topic=path_topic,
                          domain_id=domain_id, namespace=namespace)
     targets.keys()
@@ -227,7 +239,8 @@ def lap_table(laps: list[LapResult]) -> Table:
 @click.option("--png", "png_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="PNG of the driven laps (default: results/drive-<vehicle>.png).")
 @session_options
-def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path, mode, listen, connect, multicast):
+def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path, mode, listen, connect, multicast,
+          zenoh_config):
     """Subscribe to a line and drive it with the simulated car (predictive pure pursuit).
 
     A new line published during the run is taken over at the next start-line crossing. Exit
@@ -244,7 +257,7 @@ def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path,
     registry = load_registry()
     veh = registry.vehicle(vehicle)
     key = key if key is not None else default_key(veh.name)
-    cfg = _session_config(mode, listen, connect, multicast)
+    cfg = _session_config(mode, listen, connect, multicast, zenoh_config)
     with open_session(cfg) as session, LineSubscriber(session, key) as sub:
         with console.status(f"waiting for a line on {key}"):
             update = sub.wait(timeout_s)

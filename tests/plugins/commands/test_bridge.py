@@ -82,10 +82,18 @@ def test_incomplete_drive_exits_1_and_png_stays_in_results(tmp_path, monkeypatch
 @pytest.mark.parametrize("args, message", [
     (["--track", "builtin:roboracer-l", "--duration", "-5"], "--duration must be > 0"),
     (["--track", "builtin:roboracer-l", "--key", ""], "--key '' is not a valid zenoh key"),
+    (["--track", "builtin:roboracer-l", "--zenoh-config", "no/such.json5"], "zenoh config file 'no/such.json5': not found"),
 ])
-def test_stream_refuses_bad_duration_and_empty_key(args, message):
+def test_stream_refuses_bad_options_in_one_line(args, message):
     res = CliRunner().invoke(main, ["stream", *args])
-    assert res.exit_code == 2 and message in res.output, res.output
+    assert res.exit_code == 2 and message in res.output and "Traceback" not in res.output, res.output
+
+
+def test_drive_refuses_a_bad_zenoh_config_file(tmp_path):
+    bad = tmp_path / "car.json5"
+    bad.write_text("{ mode: 7 }")
+    res = CliRunner().invoke(main, ["drive", "--zenoh-config", str(bad), "--timeout", "1"])
+    assert res.exit_code == 2 and f"error: zenoh config file '{bad}':" in res.output, res.output
 
 
 @pytest.fixture
