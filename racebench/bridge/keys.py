@@ -146,13 +146,62 @@ class Attachment:
             return None
 
 
-def rmw_attachment(seq: int, stamp_ns: int, gid: bytes) -> bytes:
-    """rmw_zenoh's attachment: int64 seq, int64 stamp [ns] (little endian), 1-byte GID length, GID."""
+RMW_ATTACHMENT_LAYOUTS = ("compact", "labelled")
+"""rmw_zenoh's publication attachment, two generations (both zenoh's serializer, little endian):
+
+* ``compact`` (rmw_zenoh ≥ 0.2.4): int64 sequence number, int64 source timestamp [ns], the GID
+  as a byte buffer (LEB128 length 16, then 16 bytes): 33 bytes.
+* ``labelled`` (rmw_zenoh 0.2.0–0.2.3, early Jazzy): each value after its name as a string
+  (LEB128 length, UTF-8): ``"sequence_number"``, int64, ``"source_timestamp"``, int64,
+  ``"source_gid"``, the GID buffer: 77 bytes. Each generation fails to parse the other's.
+"""
+_LABELS = ("sequence_number", "source_timestamp", "source_gid")
+
+
+def _leb128(n: int) -> bytes:
+    out = bytearray()
+    while True:
+        byte, n = n & 0x7F, n >> 7
+        out.append(byte | (0x80 if n else 0))
+        if not n:
+            return bytes(out)
+
+
+def _zstr(text: str) -> bytes:
+    raw = text.encode()
+    return _leb128(len(raw)) + raw
+
+
+def rmw_attachment(seq: int, stamp_ns: int, gid: bytes, layout: str = "compact") -> bytes:
+    """rmw_zenoh's attachment of a publication in ``layout`` (see ``RMW_ATTACHMENT_LAYOUTS``)."""
     if len(gid) != 16:
         raise InputError(f"gid must be 16 bytes (got {len(gid)})")
-    return struct.pack("<qqB", seq, stamp_ns, 16) + gid
+    if layout == "compact":
+        return struct.pack("<qq", seq, stamp_ns) + _leb128(16) + gid
+    if layout == "labelled":
+        seq_label, stamp_label, gid_label = (_zstr(x) for x in _LABELS)
+        return (seq_label + struct.pack("<q", seq) + stamp_label + struct.pack("<q", stamp_ns) + gid_label
+                + _leb128(16) + gid)
+    raise InputError(f"rmw attachment layout must be one of {', '.join(RMW_ATTACHMENT_LAYOUTS)} (got {layout!r})")
 
 
-def parse_rmw_attachment(data: bytes) -> tuple[int, int, bytes]:
-    seq, stamp, n = struct.unpack_from("<qqB", data)
-    return seq, stamp, bytes(data[17:17 + n])
+def parse_rmw_attachment(data: bytes, layout: str = "compact") -> tuple[int, int, bytes]:
+    """(seq, stamp [ns], GID) of an rmw_zenoh attachment; InputError if it is not in ``layout``."""
+    data = bytes(data)
+    if layout == "compact":
+        if len(data) != 33 or data[16] != 16:
+            raise InputError(f"rmw attachment: not the compact layout ({len(data)} bytes)")
+        seq, stamp = struct.unpack_from("<qq", data)
+        return seq, stamp, data[17:]
+    pos, values = 0, []
+    for label in _LABELS:
+        want = _zstr(label)
+        if data[pos:pos + len(want)] != want:
+            raise InputError(f"rmw attachment: '{label}' not found at byte {pos} (not the labelled layout)")
+        pos += len(want)
+        if label != "source_gid":
+            values.append(struct.unpack_from("<q", data, pos)[0])
+            pos += 8
+    if data[pos:pos + 1] != b"\x10" or len(data) != pos + 17:
+        raise InputError("rmw attachment: source_gid is not 16 bytes")
+    return values[0], values[1], data[pos + 1:]

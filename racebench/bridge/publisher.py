@@ -7,7 +7,9 @@ line: the racebench key answers queries with it, and the rmw_zenoh key keeps it 
 advanced-publisher cache (what a TRANSIENT_LOCAL subscription asks). A liveliness token says
 the planner is up. Congestion control is BLOCK everywhere: a large line is delayed, never
 dropped. On rmw_zenoh keys the publisher also declares rmw_zenoh's graph tokens (a node
-``racebench_bridge`` and its publishers, TRANSIENT_LOCAL, depth 1). With ``republish_period_s`` the latest line is sent again periodically (a heartbeat
+``racebench_bridge`` and its publishers, TRANSIENT_LOCAL, depth 1), and each publisher's samples
+carry the GID rmw_zenoh derives from its token (:func:`~racebench.bridge.gid.rmw_gid`), in the
+attachment layout of ``RosTargets.rmw_attachment``. Sequence numbers start at 1, as rmw_zenoh's. With ``republish_period_s`` the latest line is sent again periodically (a heartbeat
 that also reaches VOLATILE subscribers that joined late).
 """
 
@@ -20,8 +22,9 @@ import time
 import uuid
 from dataclasses import dataclass
 
-from racebench.bridge.keys import (Attachment, check_key, liveliness_key, rmw_attachment, rmw_liveliness_keys,
-                                   rmw_zenoh_key, ros2dds_key)
+from racebench.bridge.gid import rmw_gid
+from racebench.bridge.keys import (RMW_ATTACHMENT_LAYOUTS, Attachment, check_key, liveliness_key, rmw_attachment,
+                                   rmw_liveliness_keys, rmw_zenoh_key, ros2dds_key)
 from racebench.bridge.message import LineMessage
 from racebench.errors import InputError
 
@@ -39,10 +42,15 @@ class RosTargets:
     """``nav_msgs/msg/Path``; empty: not published."""
     domain_id: int = 0
     namespace: str = ""
+    rmw_attachment: str = "compact"
+    """rmw_zenoh's attachment layout: ``compact`` (rmw_zenoh ≥ 0.2.4) or ``labelled`` (0.2.0–0.2.3)."""
 
     def __post_init__(self):
         if self.flavor not in ROS_FLAVORS:
             raise InputError(f"ros flavor must be one of {', '.join(ROS_FLAVORS)} (got {self.flavor!r})")
+        if self.rmw_attachment not in RMW_ATTACHMENT_LAYOUTS:
+            raise InputError(f"rmw attachment layout must be one of {', '.join(RMW_ATTACHMENT_LAYOUTS)} "
+                             f"(got {self.rmw_attachment!r})")
 
     def rmw_topics(self) -> list[tuple[str, str]]:
         """(topic, ROS type) published on rmw_zenoh keys."""
@@ -90,7 +98,6 @@ class LinePublisher:
         self.key = check_key(key)
         self.ros = ros or RosTargets()
         self.publisher_id = uuid.uuid4().hex[:16]
-        self._gid = uuid.UUID(hex=uuid.uuid4().hex).bytes
         self._lock = threading.Lock()
         self._seq = 0  # the first sample is 1, as in rmw_zenoh
         self._latest: tuple[bytes, bytes] | None = None  # payload, attachment of the racebench key
@@ -102,6 +109,10 @@ class LinePublisher:
                                               encoding=zenoh.Encoding.APPLICATION_JSON)
         self._declared.append(self._pub)
         self._declared.append(session.declare_queryable(self.key, self._answer, complete=True))
+        rmw_topics = self.ros.rmw_topics()
+        tokens = rmw_liveliness_keys(str(session.zid()), rmw_topics, domain_id=self.ros.domain_id,
+                                     namespace=self.ros.namespace) if rmw_topics else []
+        gids = {ros_type: rmw_gid(token) for (_topic, ros_type), token in zip(rmw_topics, tokens[1:])}
         self._ros_pubs = []
         for flavor, ros_type, ros_key in self.ros.keys():
             if flavor == "rmw_zenoh":
@@ -112,14 +123,11 @@ class LinePublisher:
             else:
                 pub = session.declare_publisher(ros_key, congestion_control=block, reliability=reliable,
                                                 encoding=zenoh.Encoding.APPLICATION_CDR)
-            self._ros_pubs.append((flavor, ros_type, ros_key, pub))
+            self._ros_pubs.append((flavor, ros_type, ros_key, pub, gids.get(ros_type) if flavor == "rmw_zenoh" else None))
             self._declared.append(pub)
         self._declared.append(session.liveliness().declare_token(liveliness_key(self.key)))
-        rmw_topics = self.ros.rmw_topics()
-        if rmw_topics:  # rmw_zenoh's graph: the node and its publishers appear in ros2 node/topic list
-            for token_key in rmw_liveliness_keys(str(session.zid()), rmw_topics, domain_id=self.ros.domain_id,
-                                                 namespace=self.ros.namespace):
-                self._declared.append(session.liveliness().declare_token(token_key))
+        for token_key in tokens:  # rmw_zenoh's graph: the node and its publishers appear in ros2 node/topic list
+            self._declared.append(session.liveliness().declare_token(token_key))
         self._stop = threading.Event()
         self._thread = None
         if republish_period_s:
@@ -130,7 +138,12 @@ class LinePublisher:
     # ------------------------------------------------------------------ publishing
     @property
     def ros_keys(self) -> list[str]:
-        return [k for _f, _t, k, _p in self._ros_pubs]
+        return [k for _f, _t, k, _p, _g in self._ros_pubs]
+
+    @property
+    def rmw_gids(self) -> dict[str, bytes]:
+        """rmw_zenoh key → the GID its samples carry (derived from its liveliness token, as rmw_zenoh does)."""
+        return {k: g for f, _t, k, _p, g in self._ros_pubs if f == "rmw_zenoh"}
 
     @property
     def sequence(self) -> int:
@@ -154,10 +167,10 @@ class LinePublisher:
         return att
 
     def _put_ros(self, msg: LineMessage, seq: int, stamp_ns: int) -> None:
-        for flavor, ros_type, _key, pub in self._ros_pubs:
+        for flavor, ros_type, _key, pub, gid in self._ros_pubs:
             data = _encode_ros(ros_type, msg, stamp_ns)
             if flavor == "rmw_zenoh":
-                pub.put(data, attachment=rmw_attachment(seq, stamp_ns, self._gid))
+                pub.put(data, attachment=rmw_attachment(seq, stamp_ns, gid, self.ros.rmw_attachment))
             else:
                 pub.put(data)
 

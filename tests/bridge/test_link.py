@@ -10,6 +10,7 @@ import time
 import pytest
 
 from racebench.bridge import Attachment, LineSubscriber, open_session, rmw_zenoh_key, ros2dds_key
+from racebench.bridge.gid import rmw_gid
 from racebench.bridge.keys import parse_rmw_attachment
 from racebench.bridge.ros import WPNT_ARRAY, decode_wpnt_array
 from tests.bridge.helpers import PublisherProcess, circle_message, free_port, listen_config
@@ -107,4 +108,6 @@ def test_ros_keys_carry_cdr_that_decodes_back():
     assert any(k.endswith("/%global_waypoints/f110_msgs::msg::dds_::WpntArray_/" + rmw_key.split("/")[-1]
                           + "/:1:,1:,:,:,,") for k in graph), graph
     seq, stamp, gid = parse_rmw_attachment(got[rmw_key][1])
-    assert seq >= 0 and stamp > 0 and len(gid) == 16
+    assert seq >= 1 and stamp > 0
+    tokens = {k.split("/MP/")[1].split("/")[3]: k for k in graph if "/MP/" in k}  # topic → its publisher token
+    assert gid == rmw_gid(tokens["%global_waypoints"]) != rmw_gid(tokens["%global_path"])

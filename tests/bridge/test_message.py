@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from racebench.bridge import LineMessage, LineMeta, default_key, message_from_raceline, rmw_zenoh_key, ros2dds_key
+from racebench.bridge import LineMessage, LineMeta, RosTargets, default_key, message_from_raceline, rmw_zenoh_key, ros2dds_key
 from racebench.bridge.keys import Attachment, check_key, parse_rmw_attachment, rmw_attachment
 from racebench.bridge.ros import PATH, WPNT_ARRAY, decode_path, decode_wpnt_array, path_cdr, type_hash, wpnt_array_cdr
 from racebench.errors import InputError
@@ -62,7 +62,31 @@ def test_key_expressions():
 def test_attachments():
     a = Attachment("p1", 7, 123, "ab" * 32)
     assert Attachment.from_bytes(a.to_bytes()) == a and Attachment.from_bytes(b"junk") is None
-    assert parse_rmw_attachment(rmw_attachment(7, 123, bytes(range(16)))) == (7, 123, bytes(range(16)))
+
+
+def test_rmw_attachment_layouts_byte_for_byte():
+    """seq 7, stamp 123 ns, GID 00 01 … 0f: the bytes of rmw_zenoh ≥ 0.2.4 (compact) and 0.2.0–0.2.3
+    (labelled), which zenoh's own serializer writes for the same values."""
+    from zenoh.ext import Int64, z_serialize
+
+    gid = bytes(range(16))
+    compact = bytes.fromhex("0700000000000000" "7b00000000000000" "10" "000102030405060708090a0b0c0d0e0f")
+    labelled = bytes.fromhex("0f" + b"sequence_number".hex() + "0700000000000000"
+                             "10" + b"source_timestamp".hex() + "7b00000000000000"
+                             "0a" + b"source_gid".hex() + "10" "000102030405060708090a0b0c0d0e0f")
+    assert rmw_attachment(7, 123, gid) == compact == z_serialize((Int64(7), Int64(123), gid)).to_bytes()
+    assert rmw_attachment(7, 123, gid, "labelled") == labelled == z_serialize(
+        ("sequence_number", Int64(7), "source_timestamp", Int64(123), "source_gid", gid)).to_bytes()
+    assert len(compact) == 33 and len(labelled) == 77
+    assert parse_rmw_attachment(compact) == parse_rmw_attachment(labelled, "labelled") == (7, 123, gid)
+    with pytest.raises(InputError, match="not the compact layout"):
+        parse_rmw_attachment(labelled)
+    with pytest.raises(InputError, match="'sequence_number' not found"):
+        parse_rmw_attachment(compact, "labelled")
+    with pytest.raises(InputError, match="layout must be one of compact, labelled"):
+        rmw_attachment(7, 123, gid, "v0")
+    with pytest.raises(InputError, match="layout must be one of compact, labelled"):
+        RosTargets("rmw_zenoh", rmw_attachment="v0")
 
 
 def test_bad_messages_are_one_line_errors():

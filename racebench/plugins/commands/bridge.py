@@ -17,7 +17,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from racebench.bridge.drive import LapResult, drive as drive_laps
-from racebench.bridge.keys import check_key, default_key
+from racebench.bridge.keys import RMW_ATTACHMENT_LAYOUTS, check_key, default_key
 from racebench.bridge.lines import raceline_from_columns
 from racebench.bridge.message import LineMessage, LineMeta, message_from_raceline
 from racebench.bridge.publisher import ROS_FLAVORS, LinePublisher, RosTargets
@@ -151,12 +151,14 @@ def _pairs(pairs: tuple[str, ...]) -> dict[str, str]:
 @click.option("--waypoints-topic", default="global_waypoints", show_default=True,
               help="Topic of the f110_msgs/WpntArray.")
 @click.option("--path-topic", default="global_path", show_default=True, help="Topic of the nav_msgs/Path ('' for none).")
+@click.option("--rmw-attachment", type=click.Choice(RMW_ATTACHMENT_LAYOUTS), default="compact", show_default=True,
+              help="rmw_zenoh attachment layout: compact (rmw_zenoh >= 0.2.4) or labelled (0.2.0-0.2.3, early Jazzy).")
 @click.option("--period", "period_s", type=float, default=1.0, show_default=True,
               help="Republish the line every PERIOD seconds (0: only once; late joiners still get it).")
 @click.option("--duration", "duration_s", type=float, default=None, help="Stop after this many seconds (default: Ctrl-C).")
 @session_options
 def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs, key, ros, domain_id, namespace, waypoints_topic,
-           path_topic, period_s, duration_s, mode, listen, connect, multicast, zenoh_config):
+           path_topic, rmw_attachment, period_s, duration_s, mode, listen, connect, multicast, zenoh_config):
     """Publish a line on zenoh: from a results run, or computed on the spot.
 
     \b
@@ -172,7 +174,7 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
         raise InputError("--option: only when computing a line (without --from-run)")
     cfg = _session_config(mode, listen, connect, multicast, zenoh_config)  # a bad file fails before any work
     targets = RosTargets(flavor=ros, waypoints_topic=waypoints_topic, path_topic=path_topic,
-                         domain_id=domain_id, namespace=namespace)
+                         domain_id=domain_id, namespace=namespace, rmw_attachment=rmw_attachment)
     targets.keys()
     if key is not None:
         check_key(key, "--key")
