@@ -81,10 +81,12 @@ def test_a_spoofed_huge_sequence_number_does_not_stop_the_real_line():
         assert sub.wait_for(lambda s: s.latest is not None, 5.0)
         _put(session, forged.to_json(), publisher_id=pub.publisher_id, seq=10**15)
         assert sub.wait_for(lambda s: s.stats.corrupt == 1, 5.0), sub.stats
-        assert f"seq jumps from 1 to {10**15}" in sub.stats.events[-1] and f"more than {MAX_SEQ_JUMP}" in sub.stats.events[-1]
+        last = sub.stats.events[-1]
+        assert f"seq jumps from 1 to {10**15}" in last and f"more than {MAX_SEQ_JUMP}" in last, last
         assert pub.publish(real_2).seq == 2
         assert sub.wait_for(lambda s: s.latest.content_hash == real_2.content_hash(), 5.0), sub.stats
-        assert sub.stats.duplicates == 0 and sub.stats.gaps == 0 and sub.stats.lines == 2
+        assert sub.stats.gaps == 0 and sub.stats.lines == 2 and sub.stats.corrupt == 1  # (the start query may
+        # repeat seq 1: a duplicate)
 
 
 def test_a_second_publisher_on_the_key_is_reported():
