@@ -178,7 +178,9 @@ class LineSubscriber:
                 att = Attachment.parse(att_bytes)
                 if hashlib.sha256(payload).hexdigest() != att.sha256:
                     raise InputError("payload does not match its sha256")
-                if not self._sequence_ok(att, via):
+                jump = self._sequence_jump(att)
+                if jump is None:
+                    self.stats.duplicates += 1
                     self._cond.notify_all()
                     return
                 changed = self._latest is None or self._latest.content_hash != att.sha256
@@ -189,6 +191,10 @@ class LineSubscriber:
             except Exception as exc:  # anything else a hostile sample provokes: still one counted reason
                 self._reject(f"{type(exc).__name__}: {str(exc)[:200]}")
                 return
+            if jump > 1:
+                self.stats.gaps += 1
+                self.stats.lost += jump - 1
+                self.stats.events.append(f"gap: {jump - 1} sample(s) lost before seq {att.seq}")
             self._note_publisher(att)
             self._last = (att.publisher_id, att.seq)
             self._last_seen_ns = now
@@ -200,23 +206,21 @@ class LineSubscriber:
         if update is not None and self._on_update is not None:
             self._on_update(update)
 
-    def _sequence_ok(self, att: Attachment, via: str) -> bool:
-        """False for a duplicate; InputError for a jump too large to be loss (caller holds the lock)."""
+    def _sequence_jump(self, att: Attachment) -> int | None:
+        """How far ``att.seq`` is ahead of its publisher's last one (1: next; 0: new publisher or
+        new baseline); None for a duplicate; InputError for a jump too large to be loss."""
         if self._last is None or self._last[0] != att.publisher_id:
-            return True
+            return 0
         last = self._last[1]
         if att.seq <= last:
-            self.stats.duplicates += 1
-            return False
+            return None
         jump = att.seq - last
-        if jump > MAX_SEQ_JUMP and not self._rebase:
+        if self._rebase:
+            return 0
+        if jump > MAX_SEQ_JUMP:
             raise InputError(f"seq jumps from {last} to {att.seq} on publisher {att.publisher_id} (more than "
                              f"{MAX_SEQ_JUMP}): a spoofed sample or a restart that kept its id; not taken")
-        if jump > 1 and not self._rebase:
-            self.stats.gaps += 1
-            self.stats.lost += jump - 1
-            self.stats.events.append(f"gap: {jump - 1} sample(s) lost before seq {att.seq}")
-        return True
+        return jump
 
     def _note_publisher(self, att: Attachment) -> None:
         """Restart or conflict when the publisher id changes (caller holds the lock)."""

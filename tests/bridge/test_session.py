@@ -1,7 +1,6 @@
 """Session settings: a zenoh configuration file (access control, TLS) and its errors."""
 
 import time
-from pathlib import Path
 
 import pytest
 

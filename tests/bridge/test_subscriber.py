@@ -8,8 +8,6 @@ import hashlib
 import json
 import time
 
-import pytest
-
 from racebench.bridge import Attachment, LinePublisher, LineSubscriber, open_session
 from racebench.bridge.message import MAX_POINTS
 from racebench.bridge.subscriber import MAX_SEQ_JUMP
