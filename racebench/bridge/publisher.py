@@ -9,8 +9,9 @@ the planner is up. Congestion control is BLOCK everywhere: a large line is delay
 dropped. On rmw_zenoh keys the publisher also declares rmw_zenoh's graph tokens (a node
 ``racebench_bridge`` and its publishers, TRANSIENT_LOCAL, depth 1), and each publisher's samples
 carry the GID rmw_zenoh derives from its token (:func:`~racebench.bridge.gid.rmw_gid`), in the
-attachment layout of ``RosTargets.rmw_attachment``. Sequence numbers start at 1, as rmw_zenoh's. With ``republish_period_s`` the latest line is sent again periodically (a heartbeat
-that also reaches VOLATILE subscribers that joined late).
+attachment layout of ``RosTargets.rmw_attachment``. Sequence numbers start at 1, as rmw_zenoh's.
+With ``republish_period_s`` the latest line is sent again periodically (a heartbeat that also
+reaches VOLATILE subscribers that joined late).
 """
 
 from __future__ import annotations
@@ -123,7 +124,8 @@ class LinePublisher:
             else:
                 pub = session.declare_publisher(ros_key, congestion_control=block, reliability=reliable,
                                                 encoding=zenoh.Encoding.APPLICATION_CDR)
-            self._ros_pubs.append((flavor, ros_type, ros_key, pub, gids.get(ros_type) if flavor == "rmw_zenoh" else None))
+            gid = gids[ros_type] if flavor == "rmw_zenoh" else None
+            self._ros_pubs.append((flavor, ros_type, ros_key, pub, gid))
             self._declared.append(pub)
         self._declared.append(session.liveliness().declare_token(liveliness_key(self.key)))
         for token_key in tokens:  # rmw_zenoh's graph: the node and its publishers appear in ros2 node/topic list
@@ -139,11 +141,6 @@ class LinePublisher:
     @property
     def ros_keys(self) -> list[str]:
         return [k for _f, _t, k, _p, _g in self._ros_pubs]
-
-    @property
-    def rmw_gids(self) -> dict[str, bytes]:
-        """rmw_zenoh key → the GID its samples carry (derived from its liveliness token, as rmw_zenoh does)."""
-        return {k: g for f, _t, k, _p, g in self._ros_pubs if f == "rmw_zenoh"}
 
     @property
     def sequence(self) -> int:

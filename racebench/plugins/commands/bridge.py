@@ -212,7 +212,7 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
 
 # ---------------------------------------------------------------------------- drive
 def safe_name(name: str) -> str:
-    """``name`` as one safe file-name / key chunk: characters outside [A-Za-z0-9_-] become ``_``
+    """``name`` as one safe file-name component: characters outside [A-Za-z0-9_-] become ``_``
     (a vehicle TOML's ``name = "../../x"`` must not put the PNG outside results/)."""
     return re.sub(r"[^A-Za-z0-9_-]", "_", name) or "car"
 
