@@ -21,6 +21,8 @@ from dataclasses import asdict, dataclass
 from racebench.errors import InputError
 
 _CHUNK = re.compile(r"^[A-Za-z0-9_.\-:%@]+$")
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+MAX_ATTACHMENT_BYTES = 4096
 
 
 def check_key(key: str, what: str = "key") -> str:
@@ -97,7 +99,7 @@ class Attachment:
     publisher_id: str
     """Random per publisher instance: a new id means the publisher restarted."""
     seq: int
-    """0, 1, 2, ... per publisher; a jump means lost samples."""
+    """1, 2, 3, ... per publisher; a jump means lost samples."""
     stamp_ns: int
     """Publication time, ns since the UNIX epoch."""
     sha256: str
@@ -108,24 +110,98 @@ class Attachment:
         return json.dumps(asdict(self), separators=(",", ":")).encode()
 
     @classmethod
-    def from_bytes(cls, data: bytes | None) -> "Attachment | None":
+    def parse(cls, data: bytes | None) -> "Attachment":
+        """The attachment of a received sample, every field checked; InputError names the first
+        one that is missing or wrong (``seq``/``stamp_ns`` integers in 0..2⁶³−1, ``sha256`` 64 hex
+        digits, ``publisher_id`` 1..64 characters)."""
         if not data:
-            return None
+            raise InputError("attachment: missing")
+        if len(data) > MAX_ATTACHMENT_BYTES:
+            raise InputError(f"attachment: {len(data)} bytes, above the limit of {MAX_ATTACHMENT_BYTES}")
         try:
             d = json.loads(data)
-            return cls(str(d["publisher_id"]), int(d["seq"]), int(d["stamp_ns"]), str(d["sha256"]),
-                       str(d.get("encoding", "json")))
-        except (ValueError, KeyError, TypeError):
+        except (ValueError, RecursionError):
+            raise InputError("attachment: not JSON") from None
+        if not isinstance(d, dict):
+            raise InputError("attachment: must be a JSON object")
+        pid, sha, enc = d.get("publisher_id"), d.get("sha256"), d.get("encoding", "json")
+        if not isinstance(pid, str) or not 1 <= len(pid) <= 64:
+            raise InputError("attachment: publisher_id must be a string of 1..64 characters")
+        for name in ("seq", "stamp_ns"):
+            v = d.get(name)
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**63:
+                raise InputError(f"attachment: {name} must be an integer in 0..2^63-1 (got {str(v)[:40]!r})")
+        if not isinstance(sha, str) or not _SHA256.fullmatch(sha):
+            raise InputError("attachment: sha256 must be 64 lowercase hex digits")
+        if not isinstance(enc, str) or len(enc) > 32:
+            raise InputError("attachment: encoding must be a short string")
+        return cls(pid, d["seq"], d["stamp_ns"], sha, enc)
+
+    @classmethod
+    def from_bytes(cls, data: bytes | None) -> "Attachment | None":
+        """:meth:`parse`, or None where it fails."""
+        try:
+            return cls.parse(data)
+        except InputError:
             return None
 
 
-def rmw_attachment(seq: int, stamp_ns: int, gid: bytes) -> bytes:
-    """rmw_zenoh's attachment: int64 seq, int64 stamp [ns] (little endian), 1-byte GID length, GID."""
+RMW_ATTACHMENT_LAYOUTS = ("compact", "labelled")
+"""rmw_zenoh's publication attachment, two generations (both zenoh's serializer, little endian):
+
+* ``compact`` (rmw_zenoh ≥ 0.2.4): int64 sequence number, int64 source timestamp [ns], the GID
+  as a byte buffer (LEB128 length 16, then 16 bytes): 33 bytes.
+* ``labelled`` (rmw_zenoh 0.2.0–0.2.3, early Jazzy): each value after its name as a string
+  (LEB128 length, UTF-8): ``"sequence_number"``, int64, ``"source_timestamp"``, int64,
+  ``"source_gid"``, the GID buffer: 77 bytes. Each generation fails to parse the other's.
+"""
+_LABELS = ("sequence_number", "source_timestamp", "source_gid")
+
+
+def _leb128(n: int) -> bytes:
+    out = bytearray()
+    while True:
+        byte, n = n & 0x7F, n >> 7
+        out.append(byte | (0x80 if n else 0))
+        if not n:
+            return bytes(out)
+
+
+def _zstr(text: str) -> bytes:
+    raw = text.encode()
+    return _leb128(len(raw)) + raw
+
+
+def rmw_attachment(seq: int, stamp_ns: int, gid: bytes, layout: str = "compact") -> bytes:
+    """rmw_zenoh's attachment of a publication in ``layout`` (see ``RMW_ATTACHMENT_LAYOUTS``)."""
     if len(gid) != 16:
         raise InputError(f"gid must be 16 bytes (got {len(gid)})")
-    return struct.pack("<qqB", seq, stamp_ns, 16) + gid
+    if layout == "compact":
+        return struct.pack("<qq", seq, stamp_ns) + _leb128(16) + gid
+    if layout == "labelled":
+        seq_label, stamp_label, gid_label = (_zstr(x) for x in _LABELS)
+        return (seq_label + struct.pack("<q", seq) + stamp_label + struct.pack("<q", stamp_ns) + gid_label
+                + _leb128(16) + gid)
+    raise InputError(f"rmw attachment layout must be one of {', '.join(RMW_ATTACHMENT_LAYOUTS)} (got {layout!r})")
 
 
-def parse_rmw_attachment(data: bytes) -> tuple[int, int, bytes]:
-    seq, stamp, n = struct.unpack_from("<qqB", data)
-    return seq, stamp, bytes(data[17:17 + n])
+def parse_rmw_attachment(data: bytes, layout: str = "compact") -> tuple[int, int, bytes]:
+    """(seq, stamp [ns], GID) of an rmw_zenoh attachment; InputError if it is not in ``layout``."""
+    data = bytes(data)
+    if layout == "compact":
+        if len(data) != 33 or data[16] != 16:
+            raise InputError(f"rmw attachment: not the compact layout ({len(data)} bytes)")
+        seq, stamp = struct.unpack_from("<qq", data)
+        return seq, stamp, data[17:]
+    pos, values = 0, []
+    for label in _LABELS:
+        want = _zstr(label)
+        if data[pos:pos + len(want)] != want:
+            raise InputError(f"rmw attachment: '{label}' not found at byte {pos} (not the labelled layout)")
+        pos += len(want)
+        if label != "source_gid":
+            values.append(struct.unpack_from("<q", data, pos)[0])
+            pos += 8
+    if data[pos:pos + 1] != b"\x10" or len(data) != pos + 17:
+        raise InputError("rmw attachment: source_gid is not 16 bytes")
+    return values[0], values[1], data[pos + 1:]

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from racebench.bridge import LineMessage, LineMeta, default_key, message_from_raceline, rmw_zenoh_key, ros2dds_key
+from racebench.bridge import LineMessage, LineMeta, RosTargets, default_key, message_from_raceline, rmw_zenoh_key, ros2dds_key
 from racebench.bridge.keys import Attachment, check_key, parse_rmw_attachment, rmw_attachment
 from racebench.bridge.ros import PATH, WPNT_ARRAY, decode_path, decode_wpnt_array, path_cdr, type_hash, wpnt_array_cdr
 from racebench.errors import InputError
@@ -62,7 +62,31 @@ def test_key_expressions():
 def test_attachments():
     a = Attachment("p1", 7, 123, "ab" * 32)
     assert Attachment.from_bytes(a.to_bytes()) == a and Attachment.from_bytes(b"junk") is None
-    assert parse_rmw_attachment(rmw_attachment(7, 123, bytes(range(16)))) == (7, 123, bytes(range(16)))
+
+
+def test_rmw_attachment_layouts_byte_for_byte():
+    """seq 7, stamp 123 ns, GID 00 01 … 0f: the bytes of rmw_zenoh ≥ 0.2.4 (compact) and 0.2.0–0.2.3
+    (labelled), which zenoh's own serializer writes for the same values."""
+    from zenoh.ext import Int64, z_serialize
+
+    gid = bytes(range(16))
+    compact = bytes.fromhex("0700000000000000" "7b00000000000000" "10" "000102030405060708090a0b0c0d0e0f")
+    labelled = bytes.fromhex("0f" + b"sequence_number".hex() + "0700000000000000"
+                             "10" + b"source_timestamp".hex() + "7b00000000000000"
+                             "0a" + b"source_gid".hex() + "10" "000102030405060708090a0b0c0d0e0f")
+    assert rmw_attachment(7, 123, gid) == compact == z_serialize((Int64(7), Int64(123), gid)).to_bytes()
+    assert rmw_attachment(7, 123, gid, "labelled") == labelled == z_serialize(
+        ("sequence_number", Int64(7), "source_timestamp", Int64(123), "source_gid", gid)).to_bytes()
+    assert len(compact) == 33 and len(labelled) == 77
+    assert parse_rmw_attachment(compact) == parse_rmw_attachment(labelled, "labelled") == (7, 123, gid)
+    with pytest.raises(InputError, match="not the compact layout"):
+        parse_rmw_attachment(labelled)
+    with pytest.raises(InputError, match="'sequence_number' not found"):
+        parse_rmw_attachment(compact, "labelled")
+    with pytest.raises(InputError, match="layout must be one of compact, labelled"):
+        rmw_attachment(7, 123, gid, "v0")
+    with pytest.raises(InputError, match="layout must be one of compact, labelled"):
+        RosTargets("rmw_zenoh", rmw_attachment="v0")
 
 
 def test_bad_messages_are_one_line_errors():
@@ -80,3 +104,34 @@ def test_bridge_library_does_not_import_harness_or_plugins():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env(), cwd=ROOT,
                           timeout=60)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_schema_checks_name_the_field():
+    import json
+
+    good = json.loads(circle_message(n=10).to_json())
+    assert LineMessage.from_json(json.dumps(good)).meta.lap_time_s == pytest.approx(good["meta"]["lap_time_s"])
+    cases = [({"meta": {**good["meta"], "lap_time_s": True}}, "meta.lap_time_s"),
+             ({"meta": {**good["meta"], "lap_time_s": -1}}, "meta.lap_time_s"),
+             ({"meta": {**good["meta"], "run_key": "k" * 300}}, "meta.run_key must be a string of at most 256"),
+             ({"meta": {**good["meta"], "n_points": 11}}, "meta.n_points is 11 but the columns have 10"),
+             ({"columns": {**good["columns"], "y_m": [[1.0]] * 10}}, "column y_m must be a flat list"),
+             ({"columns": {**good["columns"], "y_m": [1.0] * 9}}, "one length in 3..100000"),
+             ({"columns": {k: v for k, v in good["columns"].items() if k != "d_m"}}, "missing column d_m")]
+    for change, reason in cases:
+        with pytest.raises(InputError, match=reason.replace("(", r"\(").replace(".", r"\.")):
+            LineMessage.from_json(json.dumps({**good, **change}))
+    with pytest.raises(InputError, match=r"column vx_mps: 1 value\(s\) not finite"):
+        LineMessage(LineMeta(), {**circle_message().columns, "vx_mps": np.r_[np.inf, np.ones(199)]})
+
+
+def test_attachment_fields_are_checked():
+    good = Attachment("p1", 7, 123, "ab" * 32)
+    assert Attachment.parse(good.to_bytes()) == good
+    for raw, reason in ((b'{"publisher_id": "p1", "seq": true, "stamp_ns": 1, "sha256": "' + b"ab" * 32 + b'"}', "seq"),
+                        (b'{"publisher_id": "p1", "seq": -1, "stamp_ns": 1, "sha256": "' + b"ab" * 32 + b'"}', "seq"),
+                        (b'{"publisher_id": "", "seq": 1, "stamp_ns": 1, "sha256": "' + b"ab" * 32 + b'"}', "publisher_id"),
+                        (b'{"publisher_id": "p1", "seq": 1, "stamp_ns": 1, "sha256": "AB"}', "sha256"),
+                        (b"x" * 5000, "above the limit of 4096"), (None, "missing")):
+        with pytest.raises(InputError, match=reason):
+            Attachment.parse(raw)

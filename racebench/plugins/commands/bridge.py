@@ -6,16 +6,18 @@ library and uses the harness (registry, result folders, planning) to find or com
 
 from __future__ import annotations
 
+import re
 import sys
 import time
 from pathlib import Path
 
 import click
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from racebench.bridge.drive import LapResult, drive as drive_laps
-from racebench.bridge.keys import check_key, default_key
+from racebench.bridge.keys import RMW_ATTACHMENT_LAYOUTS, check_key, default_key
 from racebench.bridge.lines import raceline_from_columns
 from racebench.bridge.message import LineMessage, LineMeta, message_from_raceline
 from racebench.bridge.publisher import ROS_FLAVORS, LinePublisher, RosTargets
@@ -27,10 +29,16 @@ from racebench.harness.plugins import load_registry
 from racebench.harness.results import ResultStore
 
 console = Console(width=None if sys.stdout.isatty() else 160)
+EXIT_INCOMPLETE = 1
+"""``bench drive``'s exit status when fewer laps than ``--laps`` were driven (the car left the line,
+stopped, or no lap was completed in time)."""
 
 
 def session_options(fn):
-    """--mode, --listen, --connect, --multicast/--no-multicast."""
+    """--mode, --listen, --connect, --multicast/--no-multicast, --zenoh-config."""
+    fn = click.option("--zenoh-config", "zenoh_config", type=click.Path(dir_okay=False, path_type=Path), default=None,
+                      help="Zenoh configuration file (JSON5) to start from: access control, TLS/mTLS "
+                           "(docs/bridge.md). Options given here override it.")(fn)
     fn = click.option("--multicast/--no-multicast", default=True, show_default=True,
                       help="Multicast scouting (find peers on the LAN).")(fn)
     fn = click.option("--connect", multiple=True, metavar="ENDPOINT",
@@ -42,8 +50,17 @@ def session_options(fn):
     return fn
 
 
-def _session_config(mode, listen, connect, multicast) -> SessionConfig:
-    return SessionConfig(mode=mode, listen=tuple(listen), connect=tuple(connect), multicast_scouting=multicast)
+def _session_config(mode, listen, connect, multicast, zenoh_config) -> SessionConfig:
+    """The session settings; with a config file, --mode / --multicast only where given on the command line.
+    The configuration is built once here, so that a bad file or endpoint fails before any work."""
+    given = click.get_current_context().get_parameter_source
+    if zenoh_config is not None:
+        mode = mode if given("mode") != click.core.ParameterSource.DEFAULT else None
+        multicast = multicast if given("multicast") != click.core.ParameterSource.DEFAULT else None
+    cfg = SessionConfig(mode=mode, listen=tuple(listen), connect=tuple(connect), multicast_scouting=multicast,
+                        config_file=None if zenoh_config is None else str(zenoh_config))
+    cfg.zenoh_config()
+    return cfg
 
 
 # ---------------------------------------------------------------------------- finding a line
@@ -134,28 +151,32 @@ def _pairs(pairs: tuple[str, ...]) -> dict[str, str]:
 @click.option("--waypoints-topic", default="global_waypoints", show_default=True,
               help="Topic of the f110_msgs/WpntArray.")
 @click.option("--path-topic", default="global_path", show_default=True, help="Topic of the nav_msgs/Path ('' for none).")
+@click.option("--rmw-attachment", type=click.Choice(RMW_ATTACHMENT_LAYOUTS), default="compact", show_default=True,
+              help="rmw_zenoh attachment layout: compact (rmw_zenoh >= 0.2.4) or labelled (0.2.0-0.2.3, early Jazzy).")
 @click.option("--period", "period_s", type=float, default=1.0, show_default=True,
               help="Republish the line every PERIOD seconds (0: only once; late joiners still get it).")
 @click.option("--duration", "duration_s", type=float, default=None, help="Stop after this many seconds (default: Ctrl-C).")
 @session_options
 def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs, key, ros, domain_id, namespace, waypoints_topic,
-           path_topic, period_s, duration_s, mode, listen, connect, multicast):
+           path_topic, rmw_attachment, period_s, duration_s, mode, listen, connect, multicast, zenoh_config):
     """Publish a line on zenoh: from a results run, or computed on the spot.
 
     \b
-      bench stream --from-run results/drive-table --track builtin:roboracer-l   fastest ok line there
+      bench stream --from-run results/bridge --track builtin:roboracer-l       fastest ok line there
       bench stream --track builtin:roboracer-l --init cl --solver qss            computed now
       bench stream ... --ros both      also CDR f110_msgs/WpntArray + nav_msgs/Path for ROS 2
     """
     if period_s < 0:
         raise InputError(f"--period must be ≥ 0 (got {period_s})")
+    if duration_s is not None and not duration_s > 0:
+        raise InputError(f"--duration must be > 0 seconds (got {duration_s})")
     if option_pairs and run_dir is not None:
         raise InputError("--option: only when computing a line (without --from-run)")
-    cfg = _session_config(mode, listen, connect, multicast)  # bad endpoints fail before any work
+    cfg = _session_config(mode, listen, connect, multicast, zenoh_config)  # a bad file fails before any work
     targets = RosTargets(flavor=ros, waypoints_topic=waypoints_topic, path_topic=path_topic,
-                         domain_id=domain_id, namespace=namespace)
+                         domain_id=domain_id, namespace=namespace, rmw_attachment=rmw_attachment)
     targets.keys()
-    if key:
+    if key is not None:
         check_key(key, "--key")
     registry = load_registry()
     if run_dir is not None:
@@ -169,7 +190,7 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
         with console.status(f"computing {init or 'cl'} → {solver or 'qss'} on {track}"):
             msg = compute_line(registry, track, vehicle, init or "cl", solver or "qss", step_m,
                                _pairs(option_pairs))
-    key = key or default_key(msg.meta.vehicle)
+    key = key if key is not None else default_key(msg.meta.vehicle)
     m = msg.meta
     console.print(f"line: {m.track} · {m.vehicle} · {m.initializer} → {m.solver}, lap {m.lap_time_s:.3f} s, "
                   f"{msg.n_points} points, {msg.length_m:.2f} m" + (f", run {m.run_key}" if m.run_key else ""),
@@ -186,10 +207,16 @@ def stream(run_dir, run_key, track, vehicle, init, solver, step_m, option_pairs,
                 time.sleep(0.1 if deadline is None else max(min(0.1, deadline - time.monotonic()), 0.0))
         except KeyboardInterrupt:
             pass
-        console.print(f"stopped after {pub.sequence + 1} samples")
+        console.print(f"stopped after {pub.sequence} samples")
 
 
 # ---------------------------------------------------------------------------- drive
+def safe_name(name: str) -> str:
+    """``name`` as one safe file-name component: characters outside [A-Za-z0-9_-] become ``_``
+    (a vehicle TOML's ``name = "../../x"`` must not put the PNG outside results/)."""
+    return re.sub(r"[^A-Za-z0-9_-]", "_", name) or "car"
+
+
 def lap_table(laps: list[LapResult]) -> Table:
     table = Table(title="laps", title_justify="left")
     for col in ("lap", "time [s]", "mean speed [m/s]", "|e| mean ± std [m]", "|e| max [m]", "off track", "line"):
@@ -214,20 +241,25 @@ def lap_table(laps: list[LapResult]) -> Table:
 @click.option("--png", "png_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="PNG of the driven laps (default: results/drive-<vehicle>.png).")
 @session_options
-def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path, mode, listen, connect, multicast):
+def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path, mode, listen, connect, multicast,
+          zenoh_config):
     """Subscribe to a line and drive it with the simulated car (predictive pure pursuit).
 
-    A new line published during the run is taken over at the next start-line crossing.
+    A new line published during the run is taken over at the next start-line crossing. Exit
+    status 0 when all ``--laps`` were driven, 1 when fewer were (the car left the line or
+    stopped), 2 on bad input.
     """
     from racebench.bridge.controller import ControllerConfig
     from racebench.bridge.model import ModelConfig
     from racebench.bridge.plot import plot_drive
     from racebench.bridge.subscriber import LineSubscriber
 
+    if key is not None:
+        check_key(key, "--key")
     registry = load_registry()
     veh = registry.vehicle(vehicle)
-    key = key or default_key(veh.name)
-    cfg = _session_config(mode, listen, connect, multicast)
+    key = key if key is not None else default_key(veh.name)
+    cfg = _session_config(mode, listen, connect, multicast, zenoh_config)
     with open_session(cfg) as session, LineSubscriber(session, key) as sub:
         with console.status(f"waiting for a line on {key}"):
             update = sub.wait(timeout_s)
@@ -263,10 +295,16 @@ def drive(key, vehicle, laps, speed_scale, realtime_factor, timeout_s, png_path,
     if result.aborted:
         console.print(f"[red]stopped:[/] {result.aborted}", highlight=False)
     console.print(f"link: {stats.received} samples, {stats.gaps} gap(s), {stats.restarts} restart(s), "
-                  f"{stats.corrupt} corrupt", highlight=False)
-    png_path = png_path or Path("results") / f"drive-{veh.name}.png"
+                  f"{stats.corrupt} corrupt, {stats.conflicts} conflict(s)", highlight=False)
+    for event in [e for e in stats.events if e.startswith(("corrupt", "conflict"))][-5:]:
+        console.print(f"  [yellow]{escape(event)}[/]", highlight=False)
+    png_path = png_path or Path("results") / f"drive-{safe_name(veh.name)}.png"
     plot_drive(result, png_path, title=f"{m.track} · {m.initializer} → {m.solver} · {veh.name}", track=track)
     console.print(f"plot → {png_path}", highlight=False)
+    if len(result.laps) < laps:
+        console.print(f"[red]incomplete:[/] {len(result.laps)} of {laps} laps driven (exit {EXIT_INCOMPLETE})",
+                      highlight=False)
+        click.get_current_context().exit(EXIT_INCOMPLETE)
 
 
 @hookimpl
