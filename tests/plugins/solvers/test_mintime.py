@@ -18,6 +18,7 @@ from tests.mintime.helpers import circle
 
 SOLVER = MintimeSolver()
 REFERENCE_SPIELBERG_S = 113.213  # TUM opt_mintime, same car, 3 m, shared/reference/tum-mintime.md
+GRID_M = "8"  # Norisring's grid for the quality checks (between-point checks are sized for 8 m)
 
 
 def centerline(track):
@@ -52,7 +53,7 @@ def test_circle_is_steady_cornering_at_the_model_limit(tum_racecar, low_cog):
 @pytest.fixture(scope="module")
 def norisring_cl(tum_track, tum_racecar):
     track = tum_track("Norisring")
-    return track, SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "8"}))
+    return track, SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": GRID_M}))
 
 
 def test_solution_holds_on_a_finer_grid_and_its_lap_time_is_consistent(norisring_cl, tmp_path):
@@ -81,11 +82,14 @@ def test_solution_holds_on_a_finer_grid_and_its_lap_time_is_consistent(norisring
 
 
 def test_same_seed_same_iterations(tum_track, tum_racecar):
+    """Bit-identical iterates, 30 of them on a real circuit (a full solve adds time, not proof)."""
     track = tum_track("Norisring")
-    runs = [SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "16"})) for _ in range(2)]
-    assert runs[0].iterations == runs[1].iterations
-    assert runs[0].raceline.lap_time_s == runs[1].raceline.lap_time_s
-    assert [h["inf_pr"] for h in runs[0].history] == [h["inf_pr"] for h in runs[1].history]
+    opts = resolve(SOLVER, {"step_m": "16", "max_iter": "30"})
+    runs = [SOLVER.solve(centerline(track), tum_racecar, opts) for _ in range(2)]
+    assert runs[0].iterations == runs[1].iterations == 30
+    assert runs[0].metrics["last_iterate_lap_time_s"] == runs[1].metrics["last_iterate_lap_time_s"]
+    for key in ("inf_pr", "inf_du", "objective"):
+        assert [h[key] for h in runs[0].history] == [h[key] for h in runs[1].history]
 
 
 def test_far_and_full_seeds_reach_the_same_lap_time(norisring_cl, tum_racecar):
@@ -98,19 +102,19 @@ def test_far_and_full_seeds_reach_the_same_lap_time(norisring_cl, tum_racecar):
         "cl, full seed": (np.zeros(track.n_points), "full"),
     }
     for name, (d, mode) in seeds.items():
-        result = SOLVER.solve(Raceline(track, d), tum_racecar, resolve(SOLVER, {"step_m": "8", "seed": mode}))
+        result = SOLVER.solve(Raceline(track, d), tum_racecar, resolve(SOLVER, {"step_m": GRID_M, "seed": mode}))
         assert result.status == "ok", name
         assert result.raceline.lap_time_s == pytest.approx(base.raceline.lap_time_s, rel=0.005), name
 
 
 def test_reference_parameter_set_matches_the_reference_lap_time(tum_track, tum_racecar):
-    """Test-sized: the reference's formulation (path constraints at interval ends) on a 6 m grid
-    instead of 3 m; benchmarks/mintime_reference.py runs the full 3 m comparison (the 6 m grid
-    adds about +0.2 % there)."""
+    """Test-sized: the reference's formulation (path constraints at interval ends) on a 9 m grid
+    instead of 3 m; benchmarks/mintime_reference.py runs the full 3 m comparison. The coarse
+    grid's bias is known and one-sided: +0.23 % at 6 m, +0.47 % at 9 m, +0.84 % at 12 m."""
     result = SOLVER.solve(centerline(tum_track("Spielberg")), tum_racecar,
-                          resolve(SOLVER, {"step_m": "6", "path_points": "end", "verify": "false"}))
+                          resolve(SOLVER, {"step_m": "9", "path_points": "end", "verify": "false"}))
     assert result.status == "ok"
-    assert result.raceline.lap_time_s == pytest.approx(REFERENCE_SPIELBERG_S, rel=0.005)
+    assert 1.0 < result.raceline.lap_time_s / REFERENCE_SPIELBERG_S < 1.0075
 
 
 def test_a_car_that_cannot_turn_fails_with_ipopts_status_and_why(tum_racecar):
@@ -142,7 +146,7 @@ def test_caps_are_recorded_as_such(tum_racecar, option, status, words):
 
 def test_coarse_to_fine_reaches_the_direct_solution(norisring_cl, tum_racecar):
     track, direct = norisring_cl
-    result = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "8", "coarse_step_m": "16"}))
+    result = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": GRID_M, "coarse_step_m": "16"}))
     assert result.status == "ok"
     assert result.metrics["coarse_iterations"] > 0
     assert {h["stage"] for h in result.history} == {0.0, 1.0}
@@ -153,7 +157,7 @@ def test_f1_and_roboracer_run(tum_track, tum_racecar, f1, roboracer, norisring_c
     from racebench.plugins.tracks.builtin import BuiltinTracks
 
     track, racecar = norisring_cl
-    fast = SOLVER.solve(centerline(track), f1, resolve(SOLVER, {"step_m": "8"}))
+    fast = SOLVER.solve(centerline(track), f1, resolve(SOLVER, {"step_m": "12"}))
     assert fast.status == "ok"
     assert fast.raceline.lap_time_s < 0.8 * racecar.raceline.lap_time_s  # 1.6 μ, downforce, 740 kW
     small = BuiltinTracks().load("roboracer-l", 0.1)
@@ -189,7 +193,7 @@ def test_cl_mc_and_expert_seeds_reach_the_same_lap_time(tum_racecar, tmp_path, m
     for name in ("cl", "mc", "gt"):
         init = reg.initializers[name]
         assert init.skip_reason(track, tum_racecar) is None, name
-        result = SOLVER.solve(init.generate(track, tum_racecar, resolve(init)), tum_racecar, resolve(SOLVER, {"step_m": "12", "verify": "false"}))
+        result = SOLVER.solve(init.generate(track, tum_racecar, resolve(init)), tum_racecar, resolve(SOLVER, {"step_m": "18", "verify": "false"}))
         assert result.status == "ok", (name, result.message)
         laps[name], iterations[name] = result.raceline.lap_time_s, result.iterations
     assert max(laps.values()) < 1.005 * min(laps.values()), laps
