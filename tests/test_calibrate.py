@@ -196,6 +196,7 @@ def test_trace_calibration_reports_the_real_grip_envelope(shared_data, tmp_path)
                                        "--max-evals", "5", "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert "lateral grip" in result.output and "below the real car's" in result.output
+    assert "done 1/1: line Sakhir (" in result.output and "done 1/5: fit: cost " in result.output  # a log's lines
     text = out.read_text()
     assert "#   60-80: 401, 2.25, " in text and "# WARNING: the car's lateral limit" in text
     car = load_vehicle(out)

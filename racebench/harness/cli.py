@@ -16,12 +16,12 @@ from pathlib import Path
 import click
 from rich.console import Console
 from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from racebench.errors import InputError, Notice, RacebenchError
 from racebench.harness.planning import AUTO_VEHICLE, TrackResolver, plan_runs, split_names
 from racebench.harness.presets import PRESETS
+from racebench.harness.progress import Steps
 from racebench.harness.plugins import load_registry
 from racebench.harness.records import Status
 from racebench.harness.results import ResultStore
@@ -256,15 +256,12 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
                       + (f" on {executor.workers} {executor.name} workers" if executor.workers > 1 else ""))
         records = []
         try:
-            with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                          console=console, transient=False) as progress:
-                task = progress.add_task("starting", total=len(plan.items))
+            with Steps(console, len(plan.items), "starting") as steps:
                 records = run_plan(
                     plan, reg, store, run_name=run_name, resume=resume, executor=executor,
-                    on_start=lambda spec: progress.update(
-                        task, description=f"{spec.track} · {spec.initializer} → {spec.solver}"
-                        if executor.workers == 1 else f"{executor.workers} workers"),
-                    on_done=lambda rec: progress.advance(task),
+                    on_start=lambda spec: steps.now(_what(spec) if executor.workers == 1
+                                                    else f"{executor.workers} workers"),
+                    on_done=lambda rec: steps.done(f"{_what(rec)}: {rec.shown_status}", seconds=rec.total_time_s or 0.0),
                 )
         except KeyboardInterrupt:
             done = len(store.done_keys())
@@ -278,6 +275,11 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
     console.print(", ".join(f"{n} {s}" for s, n in counts.items() if n) + f"; results: {store.table_path}")
     if any(r.status == Status.FAILED for r in records):
         sys.exit(EXIT_FAILED)
+
+
+def _what(run) -> str:
+    """A run (spec or record) in a few words: track · seed → solver."""
+    return f"{run.track} · {run.initializer} → {run.solver}"
 
 
 def make_executor(name: str, registry, *, workers: int = 1, scheduler: str | None = None, retries: int = 1,

@@ -23,6 +23,7 @@ def test_build_writes_files_and_prints_the_quality_table(built):
     result, out = built
     assert result.exit_code == 0, result.output
     assert "expert-line quality" in result.output and "Spielberg" in result.output
+    assert "done 1/1: Spielberg (" in result.output  # no terminal: a line per built track
     meta = json.loads((out / "Spielberg.json").read_text())
     assert meta["driver"] == "NOR" and meta["laps_used"] == [33, 34, 35, 36, 37, 38]
     assert meta["quality"]["residual_m"] < 3.5

@@ -38,6 +38,7 @@ def test_bench_train_tiny(tmp_path):
     summary = json.loads((out / "study-summary.json").read_text())
     assert set(summary["table"]) == {"cl", "mc", "f1nn"}
     assert "f1nn" in res.output and "held-out" in res.output
+    assert "done 1/1: study fold 0: train " in res.output  # no terminal: a line per trained model
 
 
 def test_bench_train_needs_enough_tracks(tmp_path):

@@ -237,6 +237,7 @@ def test_gt_lines_are_built_on_first_use(tmp_path):
     res = bench("run", "--init", "gt", "--track", "tum:Spielberg", "--out", str(tmp_path), "--name", "gt")
     assert res.exit_code == 0, res.output
     assert "notice: building the expert lines (gt) of 1 circuits" in res.output
+    assert "done 1/1: gt Spielberg (" in res.output  # no terminal: a line per built line
     assert run_json(tmp_path, "gt").status.tolist() == ["ok"]
     again = bench("run", "--init", "gt", "--track", "tum:Spielberg", "--out", str(tmp_path), "--name", "gt2")
     assert again.exit_code == 0 and "notice" not in again.output
@@ -252,3 +253,13 @@ def test_a_preset_fills_only_what_is_not_given(tmp_path):
     assert (command["tracks"], command["inits"], command["solvers"]) == ("builtin:hairpin", "cl", "qss")
     assert command["vehicles"] == "f1"  # from the preset
     assert command["options"] == {}  # the preset's seed modes and mintime step: qss has neither
+
+
+def test_without_a_terminal_each_finished_run_is_one_line(tmp_path):
+    """CliRunner's stdout is no terminal (a log, CI): a plain line per run, not a bar at the end."""
+    res = bench("run", "--init", "cl,mc", "--track", "builtin:hairpin", "--out", str(tmp_path), "--name", "log")
+    assert res.exit_code == 0, res.output
+    lines = [line for line in res.output.splitlines() if line.startswith("done ")]
+    assert [line.split(" (")[0] for line in lines] == ["done 1/2: builtin:hairpin · cl → qss: ok",
+                                                        "done 2/2: builtin:hairpin · mc → qss: ok"]
+    assert all(line.endswith(" s)") for line in lines) and "2/2 0:0" not in res.output  # no bar

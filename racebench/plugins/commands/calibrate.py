@@ -14,7 +14,6 @@ from pathlib import Path
 import click
 from rich.console import Console
 from rich.markup import escape
-from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from racebench import hookimpl
@@ -26,6 +25,7 @@ from racebench.calibration.targets import (fastest_covering_laps, race_lap_time_
 from racebench.calibration.writer import write_calibrated
 from racebench.errors import InputError
 from racebench.harness.plugins import load_registry
+from racebench.harness.progress import Steps
 
 console = Console()
 
@@ -97,22 +97,22 @@ def calibrate_cmd(vehicle_spec, fits, sets, tracks, held, target, factor, prior,
                 trace_target(t, vehicle.optimization_width_m, step_m)
         else:
             race_lap_time_s(t)
-    with Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(),
-                  TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console) as bar:
-        task = bar.add_task("lines", total=len(names) + len(held_names))
-        targets, held_targets = [], []
+    targets, held_targets = [], []
+    with Steps(console, len(names) + len(held_names), "lines") as steps:
         for t in names + held_names:
-            bar.update(task, description=f"line {t}")
+            steps.now(f"line {t}")
             (targets if t in names else held_targets).append(make(t))
-            bar.advance(task)
-        fit_task = bar.add_task("fit", total=max_evals)
+            steps.done(f"line {t}")
+    with Steps(console, max_evals, "fit", every=max(1, max_evals // 20)) as steps:  # in a log: ~20 lines
 
         def progress(nfev, cost):
-            bar.update(fit_task, completed=nfev, description=f"fit: cost {cost:.3e}")
+            steps.now(f"fit: cost {cost:.3e}")
+            steps.done(f"fit: cost {cost:.3e}", completed=nfev)
 
         result = calibrate(vehicle, specs, targets, held_targets, race_factor=factor if target == "laps" else 1.0,
                            prior=prior, loss=loss, max_nfev=max_evals, progress=progress)
-        bar.update(fit_task, completed=max_evals)
+        if steps.live:
+            steps.done(completed=max_evals)
     command = "bench " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     notes, bands = [], []
     if target == "trace":

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 from rich.console import Console
-from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+from rich.markup import escape
 from rich.table import Table
 
 from racebench import hookimpl
@@ -21,6 +21,7 @@ from racebench.dataset.selection import SelectionRules
 from racebench.dataset.sources import resolve_source
 from racebench.errors import RacebenchError
 from racebench.harness.plugins import load_registry
+from racebench.harness.progress import Steps
 from racebench.tumdb import load_track
 
 console = Console()
@@ -73,23 +74,20 @@ def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, 
                            mc_width_m=f1.optimization_width_m if f1 else None)
     out = out_dir or dataset_dir()
     rows, failed = [], {}
-    with Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(),
-                  TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console) as bar:
-        task = bar.add_task("dataset", total=len(names))
+    with Steps(console, len(names), "dataset") as steps:
         for name in names:
-            def say(msg, name=name):
-                bar.update(task, description=f"{name}: {msg}")
-
+            steps.now(name)
             try:
-                path, result = build_and_write(name, source, location, options, out, progress=say)
+                path, result = build_and_write(name, source, location, options, out,
+                                               progress=lambda msg, name=name: steps.show(f"{name}: {msg}"))
                 rows.append(result.quality)
                 for w in result.warnings:
-                    bar.console.print(f"[yellow]{name}: {w}[/yellow]")
-                bar.console.print(f"{name}: {len(result.selection.laps)} laps of {result.selection.driver} → {path}")
+                    steps.print(f"[yellow]{escape(f'{name}: {w}')}[/yellow]")
+                steps.print(escape(f"{name}: {len(result.selection.laps)} laps of {result.selection.driver} → {path}"))
             except RacebenchError as exc:
                 failed[name] = str(exc)
-                bar.console.print(f"[red]{name}: {exc}[/red]")
-            bar.advance(task)
+                steps.print(f"[red]{escape(f'{name}: {exc}')}[/red]")
+            steps.done(name)
     if rows:
         Console(width=max(console.width, 160)).print(quality_table(rows))
     if report and rows:

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import click
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from racebench import hookimpl
@@ -19,6 +18,7 @@ from racebench.f1nn.data import F1_WIDTH_M, dataset_names, load_expert_tracks
 from racebench.f1nn.features import VARIANTS
 from racebench.f1nn.select import CHECKPOINT_DIR
 from racebench.f1nn.train import AUGMENTATIONS, TrainConfig
+from racebench.harness.progress import Steps
 
 DEFAULTS = TrainConfig()
 
@@ -69,13 +69,12 @@ def train(variant, history, future, target, epochs, stride, augment, history_noi
     for v in variants:
         cfg = TrainConfig(variant=v, history=history, future=future, target=target, epochs=epochs, stride=stride,
                           augment=_augment(augment), history_noise_m=history_noise_m, seed=seed)
-        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                      TextColumn("{task.fields[loss]}"), TimeElapsedColumn(), console=console) as bar:
-            task = bar.add_task(f"{v}", total=n_models * epochs, loss="")
+        with Steps(console, n_models * epochs, v, every=epochs) as steps:  # in a log: a line per model
 
             def on_epoch(fold, row):
-                bar.update(task, advance=1, description=f"{v} fold {fold}",
-                           loss=f"train {row['train_loss']:.3f} val {row['val_loss']:.3f}")
+                what = f"{v} fold {fold}: train {row['train_loss']:.3f} val {row['val_loss']:.3f}"
+                steps.now(what)
+                steps.done(what)
 
             res = run_campaign(tracks, cfg, out, directory=dataset_dir, folds=list(folds) or None,
                                all_tracks=not no_all_tracks, on_epoch=on_epoch)

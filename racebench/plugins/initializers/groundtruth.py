@@ -6,12 +6,11 @@ of the asked-for circuits that the shared race telemetry covers are built once i
 with a reason, not failed.
 """
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
 from racebench import hookimpl
 from racebench.dataset.build import BuildOptions, build_and_write
 from racebench.dataset.files import read_dataset
 from racebench.errors import RacebenchError
+from racebench.harness.progress import Steps
 from racebench.raceline import Raceline
 
 SOURCE = "f1-race"
@@ -51,14 +50,13 @@ def racebench_before_runs(tracks, initializers, registry, console):
                   f"telemetry in {location} (once; see 'bench dataset build')", highlight=False)
     f1 = registry.vehicles.get("f1")
     options = BuildOptions(mc_width_m=f1.optimization_width_m if f1 else None)
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=console, transient=True) as bar:
-        task = bar.add_task("expert lines", total=len(missing))
+    with Steps(console, len(missing), "expert lines", transient=True) as steps:
         for name in missing:
+            steps.now(f"gt {name}")
             try:
                 build_and_write(name, source, location, options,
-                                progress=lambda msg, name=name: bar.update(task, description=f"gt {name}: {msg}"))
+                                progress=lambda msg, name=name: steps.show(f"gt {name}: {msg}"))
             except RacebenchError as exc:
                 console.print(f"gt {name}: not built ({exc})", highlight=False)
-            bar.advance(task)
+            steps.done(f"gt {name}")
     return True
