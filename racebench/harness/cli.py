@@ -19,7 +19,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from racebench.errors import InputError, Notice, RacebenchError
-from racebench.harness.planning import AUTO_VEHICLE, TrackResolver, plan_runs, split_names
+from racebench.harness.planning import AUTO_VEHICLE, GRID_OPTION, TrackResolver, follow_step, plan_runs, split_names
 from racebench.harness.presets import PRESETS
 from racebench.harness.progress import Steps
 from racebench.harness.plugins import load_registry
@@ -168,7 +168,8 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
 @click.option("--vehicle", "vehicles", default=AUTO_VEHICLE, show_default=True,
               help="Vehicles by name or TOML path, comma-separated; 'auto' = each track's default.")
 @click.option("--step", "step_m", type=float, default=DEFAULT_STEP_M, show_default=True,
-              help="Arc-length step of the track grid [m] (RoboRacer tracks use ≤ 0.1 m).")
+              help="Arc-length step of the run's grid [m]: the seed's, and mintime's collocation step when given "
+                   "(else mintime's own 3 m; -o mintime.step_m=X sets it apart). RoboRacer tracks use ≤ 0.1 m.")
 @click.option("--repeat", type=click.IntRange(1), default=1, show_default=True, help="Repetitions of each run.")
 @click.option("--seed", "seed_mode", default=None,
               help="How a solver uses the seed (mintime: geometry|full); a comma list runs each mode.")
@@ -219,8 +220,14 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
             seed_mode = None
     for name, why in reg.failed.items():
         console.print(f"[yellow]plugin '{escape(name)}' failed to load and is left out:[/] {escape(why)}", highlight=False)
+    step_given = ctx.get_parameter_source("step_m") == click.core.ParameterSource.COMMANDLINE
+    if step_given:  # a given --step overrides the preset's solver grid as well
+        preset_options = {k: v for k, v in preset_options.items() if k.rpartition(".")[2] != GRID_OPTION}
+    options = {**preset_options, **_parse_options(option_pairs)}
+    if step_given:  # --step is the run's grid: a solver with a grid of its own follows it
+        options = follow_step(reg, solvers, step_m, options)
     args = dict(inits=inits, solvers=solvers, tracks=tracks, vehicles=vehicles, step_m=step_m, repeat=repeat,
-                options={**preset_options, **_parse_options(option_pairs)})
+                options=options)
     if seed_mode:
         modes = split_names(seed_mode)
         args["options"]["seed"] = modes if len(modes) > 1 else modes[0]
@@ -326,11 +333,20 @@ def _latest_run(out_dir: Path) -> str | None:
     return runs[-1].parent.name if runs else None
 
 
+def grid_cell(rec) -> str:
+    """The grids of a run [m]: the seed's, then the solver's where it has its own (``2→6``)."""
+    seed_m, solver_m = rec.step_m, rec.metrics.get(GRID_OPTION)
+    if solver_m is None or abs(solver_m - seed_m) <= 1e-6 * seed_m:
+        return f"{seed_m:.3g}"
+    return f"{seed_m:.3g}→{solver_m:.3g}"
+
+
 def summary_table(records) -> Table:
-    """One line per run; the reasons of skipped and failed runs go in the caption."""
+    """One line per run, with the grids it used; the reasons of skipped and failed runs go in the caption."""
     table = Table(title="summary", title_justify="left", caption_justify="left")
     for col, justify in [("track", "left"), ("vehicle", "left"), ("init", "left"), ("solver", "left"),
-                         ("rep", "right"), ("status", "left"), ("iter", "right"), ("init [s]", "right"),
+                         ("rep", "right"), ("grid [m]", "right"), ("status", "left"), ("iter", "right"),
+                         ("init [s]", "right"),
                          ("solve [s]", "right"), ("lap [s]", "right")]:
         table.add_column(col, justify=justify, no_wrap=True)
     style = {"ok": "green", "failed": "red", "skipped": "yellow", "resumed": "dim"}
@@ -338,7 +354,7 @@ def summary_table(records) -> Table:
     for r in records:
         status = r.shown_status
         table.add_row(
-            r.track, r.vehicle, r.initializer, r.solver, str(r.repetition),
+            r.track, r.vehicle, r.initializer, r.solver, str(r.repetition), grid_cell(r),
             f"[{style.get(status, '')}]{status}[/]", _cell(r.iterations, "d"),
             _cell(r.init_time_s, ".3f"), _cell(r.solve_time_s, ".3f"), _cell(r.lap_time_s, ".3f"),
         )

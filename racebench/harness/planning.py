@@ -211,6 +211,29 @@ def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initialize
     return plan
 
 
+GRID_OPTION = "step_m"
+"""A solver that declares this option collocates on its own grid (``mintime``); others use the seed's."""
+
+
+def follow_step(registry: Registry, solvers, step_m: float, options: dict[str, str]) -> dict[str, str]:
+    """``options`` with ``<solver>.step_m`` set to ``step_m`` for each solver of the run that has
+    its own grid and was given none (``-o step_m=`` or ``-o <solver>.step_m=`` wins).
+
+    So a given ``--step`` is the run's grid, the seed's and the solver's alike; as an option of
+    its own it enters the run key, as ``-o mintime.step_m=`` does.
+    """
+    if GRID_OPTION in options:
+        return dict(options)
+    names = split_names(solvers)
+    names = list(registry.solvers) if names == ["all"] else names
+    out = dict(options)
+    for name in names:
+        plugin = registry.solvers.get(name)
+        if plugin is not None and any(o.name == GRID_OPTION for o in getattr(plugin, "options", ())):
+            out.setdefault(f"{name}.{GRID_OPTION}", str(step_m))
+    return out
+
+
 def option_sweeps(options: dict) -> list[dict]:
     """One options dict per combination of the swept values (a list value sweeps that key)."""
     keys = [k for k, v in options.items() if isinstance(v, (list, tuple))]

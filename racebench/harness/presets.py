@@ -23,6 +23,7 @@ PRESETS: dict[str, dict] = {
 }
 """``study``: the paper's benchmark (Table II): four seeds into ``mintime`` on the 13 circuits
 with the ``f1`` car, both seed modes, identical solver settings (a 6 m collocation step, so the
-104 solves take about an hour on 2 cores; ``-o mintime.step_m=3`` for the default grid), one
+104 solves take about an hour on 2 cores; ``-o mintime.step_m=3`` for the default grid; a given
+``--step`` replaces it, as the run's grid), one
 worker per core. ``f1nn`` always uses the checkpoint that held the track out (its ``auto``
 checkpoint). ``options`` are ``-o`` pairs; those given on the command line win."""

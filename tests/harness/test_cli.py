@@ -1,10 +1,12 @@
 """The bench command line, run as a user would."""
 
+import json
 import subprocess
 import sys
 
 import numpy as np
 import pandas as pd
+import pytest
 from click.testing import CliRunner
 
 from racebench.harness.cli import main
@@ -263,3 +265,40 @@ def test_without_a_terminal_each_finished_run_is_one_line(tmp_path):
     assert [line.split(" (")[0] for line in lines] == ["done 1/2: builtin:hairpin · cl → qss: ok",
                                                         "done 2/2: builtin:hairpin · mc → qss: ok"]
     assert all(line.endswith(" s)") for line in lines) and "2/2 0:0" not in res.output  # no bar
+
+
+def ring_csv(path, radius_m=120.0, half_width_m=6.0, n=400):
+    """A ring track file (TUM format): 754 m, the smallest full-size problem for mintime."""
+    phi = np.arange(n) * 2 * np.pi / n
+    rows = [f"{radius_m * np.cos(p):.4f},{radius_m * np.sin(p):.4f},{half_width_m},{half_width_m}" for p in phi]
+    path.write_text("# x_m,y_m,w_tr_right_m,w_tr_left_m\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def test_step_is_the_solvers_grid_unless_its_own_option_says_otherwise(tmp_path):
+    """Issue 22: --step 6 collocates mintime on 6 m (not its own 3 m); -o mintime.step_m=12 wins."""
+    common = ["run", "--init", "cl", "--solver", "mintime", "--track", str(ring_csv(tmp_path / "ring.csv")),
+              "--vehicle", "f1", "--step", "6", "-o", "mintime.max_iter=1", "-o", "mintime.verify=false",
+              "--out", str(tmp_path)]
+    follows = bench(*common, "--name", "follows")
+    own = bench(*common, "-o", "mintime.step_m=12", "--name", "own")
+    a, b = run_json(tmp_path, "follows").iloc[0], run_json(tmp_path, "own").iloc[0]
+    assert a.step_m == pytest.approx(2 * np.pi * 120 / 126) and a.metric_step_m == pytest.approx(a.step_m)
+    assert json.loads(a.solver_options)["step_m"] == 6.0  # in the run key, as -o mintime.step_m=6 would be
+    assert b.step_m == a.step_m and b.metric_step_m == pytest.approx(2 * np.pi * 120 / 63)
+    assert "5.98 │" in follows.output and "5.98→12" in own.output  # the summary's grid column: seed→solver
+
+
+def test_the_study_presets_grid_stays_and_a_given_step_overrides_it(tmp_path):
+    """The study's 6 m mintime grid is unchanged; --step given as well is the run's grid (no solve:
+    gt declines a track without an expert line, so only the plan is written)."""
+    ring = ring_csv(tmp_path / "ring.csv")
+
+    def options(*extra, name):
+        res = bench("run", "--preset", "study", "--init", "gt", "--track", str(ring), "--workers", "1", *extra,
+                    "--out", str(tmp_path), "--name", name)
+        assert res.exit_code == 0, res.output
+        return json.loads((tmp_path / name / "plan.json").read_text())["command"]["options"]
+
+    assert options(name="study")["mintime.step_m"] == "6"
+    assert options("--step", "3", name="step3")["mintime.step_m"] == "3.0"
