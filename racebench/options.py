@@ -30,7 +30,9 @@ class Option:
 
     ``low``/``high`` bound numbers (inclusive unless ``low_open``/``high_open``); ``choices``
     lists the accepted strings. ``default=None`` means "chosen by the plugin" (for example a
-    step from the vehicle) and is documented in ``help``.
+    step from the vehicle) and is documented in ``help``. ``display``: the option changes only
+    what is shown while the plugin works (mintime's live IPOPT line), never its result, so the
+    harness keeps it out of run keys, recorded options and stored plans.
     """
 
     name: str
@@ -42,6 +44,7 @@ class Option:
     low_open: bool = False
     high_open: bool = False
     choices: tuple[str, ...] | None = None
+    display: bool = False
 
     @property
     def is_passthrough(self) -> bool:

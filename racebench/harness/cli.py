@@ -19,7 +19,8 @@ from rich.markup import escape
 from rich.table import Table
 
 from racebench.errors import InputError, Notice, RacebenchError
-from racebench.harness.planning import AUTO_VEHICLE, GRID_OPTION, TrackResolver, follow_step, plan_runs, split_names
+from racebench.harness.planning import (AUTO_VEHICLE, GRID_OPTION, TrackResolver, display_keys, follow_step, plan_runs,
+                                        split_names)
 from racebench.harness.presets import PRESETS
 from racebench.harness.progress import Steps
 from racebench.harness.plugins import load_registry
@@ -154,6 +155,10 @@ def _parse_options(pairs: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
+VERBOSE_EVERY = 10
+"""``--verbose``: the display option ``progress`` of every plugin of the run that has one, at
+this value (a line every 10 IPOPT iterations in a log; every iteration in place on a terminal)."""
+
 PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", "vehicles": "vehicles",
              "step_m": "step_m", "repeat": "repeat", "seed_mode": "options", "option_pairs": "options"}
 """Options of ``bench run`` that define a plan (a resume must not contradict them)."""
@@ -196,9 +201,11 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
               help="BLAS/OpenMP/torch threads of each worker (default: cores / workers).")
 @click.option("--retries", type=click.IntRange(0), default=1, show_default=True,
               help="Times a run is retried when its worker process dies (then it is recorded as failed).")
+@click.option("--verbose", "-v", is_flag=True,
+              help=f"Show the solvers' iterations as they run (-o mintime.progress={VERBOSE_EVERY}; display only).")
 @click.pass_context
 def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset, option_pairs, out_dir, run_name,
-        resume, workers, executor_name, scheduler, slurm_pairs, threads_per_worker, retries):
+        resume, workers, executor_name, scheduler, slurm_pairs, threads_per_worker, retries, verbose):
     """Run the cross product tracks × vehicles × initializers × solvers and record every run.
 
     Exit codes: 0 all ok or skipped, 1 some run failed, 2 bad input, 130 interrupted.
@@ -236,7 +243,9 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
     stored = store.read_plan() if resume else None
     if resume and stored is not None:
         given = [p for p in PLAN_ARGS if ctx.get_parameter_source(p) == click.core.ParameterSource.COMMANDLINE]
-        args = _resume_args(stored, args, given, store.root)
+        args = _resume_args(stored, args, given, store.root, display_keys(reg, args["options"]))
+    if verbose:
+        args["options"] = {**_verbose_options(reg, args["solvers"], args["inits"]), **args["options"]}
     resolver = TrackResolver(reg)
 
     def make_plan():
@@ -258,7 +267,9 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
         if not resume and store.rows():
             raise RacebenchError(f"{store.root} already holds {len(store.rows())} runs: use --resume or another --name")
         if stored is None:
-            store.write_plan({"command": {k: v for k, v in args.items()}, "keys": plan.keys})
+            shown = display_keys(reg, args["options"])  # what is shown is no part of the plan
+            command = {**args, "options": {k: v for k, v in args["options"].items() if k not in shown}}
+            store.write_plan({"command": command, "keys": plan.keys})
         console.print(f"[bold]{len(plan.items)} runs[/] → {store.root}"
                       + (f" on {executor.workers} {executor.name} workers" if executor.workers > 1 else ""))
         records = []
@@ -314,17 +325,34 @@ def make_executor(name: str, registry, *, workers: int = 1, scheduler: str | Non
     return executors.slurm_dask(slurm or {}, threads_per_worker or 1)
 
 
-def _resume_args(stored: dict, args: dict, given: list[str], root: Path) -> dict:
-    """The stored plan's arguments; a given argument that contradicts it is refused."""
+def _verbose_options(registry, solvers, inits) -> dict[str, str]:
+    """``--verbose``: ``<plugin>.progress`` for each plugin of the run with that display option."""
+    out = {}
+    for kind, names in (("solvers", solvers), ("initializers", inits)):
+        names = list(getattr(registry, kind)) if split_names(names) == ["all"] else split_names(names)
+        for n in names:
+            plugin = getattr(registry, kind).get(n)
+            if any(o.name == "progress" and o.display for o in getattr(plugin, "options", ())):
+                out[f"{n}.progress"] = str(VERBOSE_EVERY)
+    return out
+
+
+def _resume_args(stored: dict, args: dict, given: list[str], root: Path, shown: set[str] = frozenset()) -> dict:
+    """The stored plan's arguments; a given argument that contradicts it is refused. Given
+    display-only options (``shown``) are no part of a plan: they are kept, never compared."""
     plan = dict(stored["command"])
     for param in given:
         key = {"option_pairs": "options", "seed_mode": "options"}.get(param, param)
         mine, theirs = args[key], plan.get(key)
         if key == "options":
-            mine, theirs = {k: str(v) for k, v in mine.items()}, {k: str(v) for k, v in (theirs or {}).items()}
+            mine = {k: str(v) for k, v in mine.items() if k not in shown}
+            theirs = {k: str(v) for k, v in (theirs or {}).items()}
+            if not mine and param == "option_pairs":  # only display options given: no plan restated
+                continue
         if mine != theirs:
             raise InputError(f"--resume: {root} holds the plan {key}={theirs!r}, not {mine!r} "
                              f"(leave the argument out to finish the stored plan, or use another --name)")
+    plan["options"] = {**plan.get("options", {}), **{k: v for k, v in args["options"].items() if k in shown}}
     return plan
 
 

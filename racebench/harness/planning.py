@@ -32,7 +32,9 @@ class RunSpec:
 
     ``vehicle`` is a name or a TOML path, already resolved from ``auto``. The options are the
     *given* ones of this run's initializer and solver (``(key, value)`` pairs, typed values),
-    so an option of another plugin never changes this run's key.
+    so an option of another plugin never changes this run's key. Display-only options
+    (:attr:`racebench.options.Option.display`) travel apart, in ``*_display``: they reach the
+    plugin but never the key or the record.
     """
 
     track: str
@@ -44,6 +46,8 @@ class RunSpec:
     init_options: tuple[tuple[str, Any], ...] = ()
     solver_options: tuple[tuple[str, Any], ...] = ()
     vehicle_digest: str = ""
+    init_display: tuple[tuple[str, Any], ...] = ()
+    solver_display: tuple[tuple[str, Any], ...] = ()
 
     @property
     def key(self) -> str:
@@ -198,7 +202,8 @@ def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initialize
         vname = track.vehicle if vspec == AUTO_VEHICLE else vspec
         vehicle = vehicles_by_spec[vname]
         base = RunSpec(track=tname, vehicle=vname, initializer=init, solver=solver, step_m=step_m,
-                       init_options=init_opts[init], solver_options=solver_opts[solver],
+                       init_options=init_opts[init][0], solver_options=solver_opts[solver][0],
+                       init_display=init_opts[init][1], solver_display=solver_opts[solver][1],
                        vehicle_digest=vehicle_digest(vehicle))
         if base.key in seen:  # a swept option this pair does not have
             continue
@@ -234,6 +239,15 @@ def follow_step(registry: Registry, solvers, step_m: float, options: dict[str, s
     return out
 
 
+def display_keys(registry: Registry, options) -> set[str]:
+    """The ``-o`` keys of ``options`` that only change what is shown (``plugin.key`` or a plain
+    ``key`` of a display-only option): kept out of run keys and stored plans."""
+    shown = {(n, o.name) for kind in ("initializers", "solvers") for n, p in getattr(registry, kind).items()
+             for o in getattr(p, "options", ()) if o.display}
+    names = {o for _, o in shown}
+    return {k for k in options if k in names or tuple(k.split(".", 1)) in shown}
+
+
 def option_sweeps(options: dict) -> list[dict]:
     """One options dict per combination of the swept values (a list value sweeps that key)."""
     keys = [k for k, v in options.items() if isinstance(v, (list, tuple))]
@@ -265,7 +279,8 @@ def _names(registry: Registry, kind: str, value, plan: Plan) -> list[str]:
 
 
 def _parse_options(registry: Registry, inits: list[str], solvers: list[str], pairs: dict[str, str]):
-    """Route and parse ``-o`` pairs: per plugin, the given options as sorted typed pairs."""
+    """Route and parse ``-o`` pairs: per plugin, the given options as sorted typed pairs, and
+    apart from them its given display-only ones."""
     schemas: dict[str, list] = {}
     for kind, names in (("initializers", inits), ("solvers", solvers)):
         for n in names:
@@ -273,13 +288,16 @@ def _parse_options(registry: Registry, inits: list[str], solvers: list[str], pai
     routed = split_options(pairs, schemas)
     parsed = {n: parse_plugin_options(n, schemas[n], routed[n]) for n in schemas}
 
-    def own(kind: str, name: str) -> tuple:
-        mine = {o.name.removesuffix(".*") for o in getattr(registry.get(kind, name), "options", ())}
+    def own(kind: str, name: str) -> tuple[tuple, tuple]:
+        schema = getattr(registry.get(kind, name), "options", ())
+        mine = {o.name.removesuffix(".*") for o in schema}
+        shown = {o.name for o in schema if o.display}
         flat = []
         for k, v in parsed[name].items():
             if k in mine:
                 flat += [(f"{k}.{sub}", x) for sub, x in v.items()] if isinstance(v, dict) else [(k, v)]
-        return tuple(sorted(flat))
+        return (tuple(sorted(p for p in flat if p[0] not in shown)),
+                tuple(sorted(p for p in flat if p[0] in shown)))
 
     return ({n: own("initializers", n) for n in inits}, {n: own("solvers", n) for n in solvers})
 

@@ -21,8 +21,9 @@ import time
 from typing import Callable, Iterator
 
 from rich.console import Console
-from rich.markup import escape
 
+PLAIN = {"markup": False, "emoji": False, "highlight": False, "soft_wrap": True}
+"""How a plain line is printed: as it is (a track path like ``:ring.csv:`` is no emoji)."""
 _open: list["Steps"] = []
 """The :class:`Steps` open in this process, innermost last (where a solver's line goes)."""
 
@@ -51,10 +52,10 @@ class Steps:
         if self.console.is_terminal:
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-            self._bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+            self._bar = Progress(TextColumn("{task.description}", markup=False), BarColumn(), MofNCompleteColumn(),
                                  TimeElapsedColumn(), console=self.console, transient=self.transient)
             self._bar.__enter__()
-            self._task = self._bar.add_task(escape(self.label), total=self.total)
+            self._task = self._bar.add_task(self.label, total=self.total)
         _open.append(self)
         return self
 
@@ -71,7 +72,7 @@ class Steps:
     def show(self, text: str) -> None:
         """Show ``text`` on the bar's line for now (a solver's iteration), keeping :attr:`text`."""
         if self._bar is not None:
-            self._bar.update(self._task, description=escape(text))
+            self._bar.update(self._task, description=text)
 
     def done(self, what: str = "", seconds: float | None = None, completed: int | None = None) -> None:
         """A step ended: advance the bar, or print ``done i/N: what (t s)`` in a log.
@@ -86,8 +87,7 @@ class Steps:
             now = time.perf_counter()
             seconds = now - self._last_s if seconds is None else seconds
             self._last_s = now
-            self.console.print(escape(f"done {self.count}/{self.total}: {what or self.text} ({seconds:.1f} s)"),
-                               highlight=False, soft_wrap=True)
+            self.console.print(f"done {self.count}/{self.total}: {what or self.text} ({seconds:.1f} s)", **PLAIN)
 
     def print(self, text: str) -> None:
         """A line above the bar (or a plain line in a log); ``text`` may hold rich markup."""
@@ -114,6 +114,6 @@ def iteration_line(label: str, every: int) -> Iterator[Callable[[int, str], None
 
     def report(iteration: int, text: str) -> None:
         if iteration % max(1, every) == 0:
-            out.print(escape(f"{label}: {text}"), highlight=False, soft_wrap=True)
+            out.print(f"{label}: {text}", **PLAIN)
 
     yield report

@@ -70,11 +70,11 @@ def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Regi
         init = registry.initializers[spec.initializer]
         solver = registry.solvers[spec.solver]
         t0 = time.perf_counter()
-        seed = init.generate(track, vehicle, plugin_options(init, spec.init_options))
+        seed = init.generate(track, vehicle, plugin_options(init, spec.init_options + spec.init_display))
         rec.init_time_s = time.perf_counter() - t0
         rec.seed_info = dict(getattr(seed, "info", {}) or {})
         t0 = time.perf_counter()
-        result = solver.solve(seed, vehicle, plugin_options(solver, spec.solver_options))
+        result = solver.solve(seed, vehicle, plugin_options(solver, spec.solver_options + spec.solver_display))
         rec.solve_time_s = time.perf_counter() - t0
         rec.status, rec.message = Status(result.status), result.message
         rec.solver_status, rec.iterations = result.solver_status, result.iterations

@@ -37,6 +37,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("warm_mu_init", float, 1e-3, "IPOPT mu_init of the fine solve after a coarse pass", low=0, low_open=True),
     Option("warm_bound_push", float, 1e-3, "IPOPT bound_push/bound_frac of the fine solve after a coarse pass", low=0, low_open=True),
     Option("verify", bool, True, "re-evaluate the solution's constraints on a 10× finer grid and record the violations"),
+    Option("progress", int, 0, "show IPOPT's iterations as they run (0 = off): on a terminal in place on the progress line, else a line every N iterations; display only, the run key and results do not change", low=0, display=True),
     Option("ipopt.*", str, None, "any IPOPT option, passed through (numbers converted)"),
 )
 """The solver's options (``-o mintime.<key>=<value>``), checked by the harness before any run."""
@@ -66,6 +67,8 @@ class MintimeConfig:
     verify: bool = True
     warm_mu_init: float = 1e-3
     warm_bound_push: float = 1e-3
+    progress: int = 0
+    """Show IPOPT's iterations: a line every N in a log (display only)."""
     ipopt: dict = field(default_factory=dict)
 
     def ipopt_options(self) -> dict:

@@ -28,6 +28,7 @@ from __future__ import annotations
 import contextlib
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -56,6 +57,56 @@ def casadi_errors():
     except RuntimeError as exc:
         text = str(exc).strip()
         raise CasadiError(f"CasADi/IPOPT raised an error: {text.splitlines()[-1] if text else type(exc).__name__}") from None
+
+
+OnIteration = Callable[[int, float, float], None]
+"""``on_iteration(iteration, objective, violation)``: called by IPOPT after every iteration
+(``violation``: the largest constraint violation in the NLP's scaled rows)."""
+
+
+class IterationCallback(ca.Callback):
+    """CasADi's ``iteration_callback``: hands each IPOPT iterate to ``on_iteration``.
+
+    IPOPT calls it with the iterate (x, f, g, multipliers); it counts the calls and passes on
+    the objective and the constraint violation. Display only: it never stops the solve.
+    """
+
+    def __init__(self, n_x: int, lbg: np.ndarray, ubg: np.ndarray):
+        ca.Callback.__init__(self)
+        self.n_x, self.lbg, self.ubg = n_x, lbg, ubg
+        self.on_iteration: OnIteration | None = None
+        self.count = 0
+        self.interrupted = False
+        self.construct("mintime_iteration", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        size = {"f": 1, "x": self.n_x, "lam_x": self.n_x, "g": len(self.lbg), "lam_g": len(self.lbg)}
+        n = size.get(ca.nlpsol_out(i), 0)
+        return ca.Sparsity.dense(n, 1) if n else ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        try:
+            if self.on_iteration is not None:
+                g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+                violation = float(np.max(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0), initial=0.0))
+                self.on_iteration(self.count, float(arg[ca.nlpsol_out().index("f")]), violation)
+        except KeyboardInterrupt:  # Ctrl-C arrives here, in Python: stop IPOPT, re-raised by solve()
+            self.interrupted = True
+            return [1]
+        self.count += 1
+        return [0]
 
 
 @dataclass(frozen=True)
@@ -301,15 +352,21 @@ class Transcription:
         elif self.cfg.build == "sx":
             self._nlp_opts["expand"] = True
         self._solvers: dict[str, ca.Function] = {}
+        self._callback: IterationCallback | None = None
         self.solver = self.solver_with({})
 
-    def solver_with(self, ipopt: dict) -> ca.Function:
-        """The IPOPT solver of this NLP with ``ipopt`` over the configured options (built once per set)."""
+    def solver_with(self, ipopt: dict, watched: bool = False) -> ca.Function:
+        """The IPOPT solver of this NLP with ``ipopt`` over the configured options (built once per
+        set); ``watched``: with the iteration callback (:meth:`solve`'s ``on_iteration``)."""
         opts = {**self.cfg.ipopt_options(), **ipopt}
-        key = repr(sorted(opts.items()))
+        key = repr((sorted(opts.items()), watched))
         if key not in self._solvers:
+            nlp_opts = dict(self._nlp_opts)
+            if watched:
+                self._callback = self._callback or IterationCallback(self.n_vars, self.lbg, self.ubg)
+                nlp_opts["iteration_callback"] = self._callback
             with casadi_errors():
-                self._solvers[key] = ca.nlpsol("mintime", "ipopt", self._nlp, {**self._nlp_opts, "ipopt": opts})
+                self._solvers[key] = ca.nlpsol("mintime", "ipopt", self._nlp, {**nlp_opts, "ipopt": opts})
         return self._solvers[key]
 
     def violation(self, w: np.ndarray) -> float:
@@ -335,9 +392,14 @@ class Transcription:
         self.lbx, self.ubx = lbx.ravel(), ubx.ravel()
 
     # ------------------------------------------------------------------ solve
-    def solve(self, w0: np.ndarray, lam_x0=None, lam_g0=None, ipopt: dict | None = None) -> NlpSolution:
-        """IPOPT from ``w0`` (clipped to the bounds); ``ipopt`` overrides options for this solve."""
-        solver = self.solver_with(ipopt) if ipopt else self.solver
+    def solve(self, w0: np.ndarray, lam_x0=None, lam_g0=None, ipopt: dict | None = None,
+              on_iteration: OnIteration | None = None) -> NlpSolution:
+        """IPOPT from ``w0`` (clipped to the bounds); ``ipopt`` overrides options for this solve;
+        ``on_iteration`` is told of every iteration (it does not change the solve)."""
+        solver = self.solver_with(ipopt or {}, watched=True) if on_iteration else (
+            self.solver_with(ipopt) if ipopt else self.solver)
+        if on_iteration:
+            self._callback.on_iteration, self._callback.count, self._callback.interrupted = on_iteration, 0, False
         w0 = np.clip(w0, self.lbx, self.ubx)
         args = dict(x0=w0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         if lam_x0 is not None:
@@ -345,8 +407,14 @@ class Transcription:
         if lam_g0 is not None:
             args["lam_g0"] = lam_g0
         t0 = time.perf_counter()
-        with casadi_errors():
-            sol = solver(**args)
+        try:
+            with casadi_errors():
+                sol = solver(**args)
+        finally:
+            if on_iteration:
+                self._callback.on_iteration = None
+        if on_iteration and self._callback.interrupted:
+            raise KeyboardInterrupt
         wall = time.perf_counter() - t0
         st = solver.stats()
         w = np.asarray(sol["x"]).ravel()

@@ -10,7 +10,7 @@ import numpy as np
 from racebench.mintime.config import MintimeConfig
 from racebench.mintime.diagnose import INFEASIBLE
 from racebench.mintime.model import CONTROLS, evaluate
-from racebench.mintime.nlp import NlpSolution, Transcription
+from racebench.mintime.nlp import NlpSolution, OnIteration, Transcription
 from racebench.mintime.seed import InitialPoint, from_solution, full_seed, geometry_seed
 from racebench.raceline import Raceline
 from racebench.track import Track
@@ -79,8 +79,10 @@ def barrier_start(violation: float, cfg: MintimeConfig) -> dict | None:
     return {"mu_init": mu, "bound_push": push, "bound_frac": push, **cfg.ipopt}
 
 
-def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> MintimeRun:
-    """Solve on ``cfg.step_m`` from ``seed`` (through a coarse pass when ``cfg.coarse_step_m``)."""
+def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
+                  on_iteration: OnIteration | None = None) -> MintimeRun:
+    """Solve on ``cfg.step_m`` from ``seed`` (through a coarse pass when ``cfg.coarse_step_m``);
+    ``on_iteration`` is told of every IPOPT iteration of every pass (display only)."""
     timings = {"build": 0.0, "seed": 0.0, "ipopt": 0.0, "function_evals": 0.0}
     coarse_sol = None
     warm: InitialPoint | None = None
@@ -92,7 +94,7 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> Minti
         t0 = time.perf_counter()
         cinit = initial_point(ctr, seed_on(ctrack, seed), ccfg)
         timings["seed"] += time.perf_counter() - t0
-        coarse_sol = ctr.solve(ctr.pack(cinit.x, cinit.u, cinit.xc, cinit.gamma_c))
+        coarse_sol = ctr.solve(ctr.pack(cinit.x, cinit.u, cinit.xc, cinit.gamma_c), on_iteration=on_iteration)
         timings["coarse_ipopt"] = coarse_sol.timings_s["ipopt"]
         timings["ipopt"] += coarse_sol.timings_s["ipopt"]
         timings["function_evals"] += coarse_sol.timings_s["function_evals"]
@@ -113,7 +115,7 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> Minti
     violation = tr.violation(w0)
     start = barrier_start(violation, cfg) if warm is None and cfg.seed == "full" and cfg.start == "auto" else None
     timings["seed"] += time.perf_counter() - t0
-    sol = tr.solve(w0, ipopt=start)
+    sol = tr.solve(w0, ipopt=start, on_iteration=on_iteration)
     fallback_iterations = 0
     if start is not None and sol.return_status in INFEASIBLE:
         # the small barrier start was a bet on the seed's quality, and it lost: solve again from
@@ -121,7 +123,7 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig) -> Minti
         first = sol
         timings["ipopt"] += first.timings_s["ipopt"]
         timings["function_evals"] += first.timings_s["function_evals"]
-        sol = tr.solve(w0)
+        sol = tr.solve(w0, on_iteration=on_iteration)
         fallback_iterations = first.iterations
         sol.iterations += first.iterations
         sol.history = ([{**h, "stage": 0.0} for h in first.history] + [{**h, "stage": 1.0} for h in sol.history])

@@ -302,3 +302,21 @@ def test_the_study_presets_grid_stays_and_a_given_step_overrides_it(tmp_path):
 
     assert options(name="study")["mintime.step_m"] == "6"
     assert options("--step", "3", name="step3")["mintime.step_m"] == "3.0"
+
+
+def test_verbose_shows_ipopt_iterations_and_a_resume_may_add_them(tmp_path):
+    """--verbose (and -o mintime.progress=N) only show: the run key, the row's options and the
+    stored plan stay as without, so a resume may add or drop them."""
+    args = ["run", "--init", "cl", "--solver", "mintime", "--track", str(ring_csv(tmp_path / "ring.csv")),
+            "--vehicle", "f1", "-o", "mintime.step_m=12", "-o", "mintime.max_iter=1", "-o", "mintime.verify=false",
+            "--out", str(tmp_path)]
+    quiet, verbose = bench(*args, "--name", "quiet"), bench(*args, "--verbose", "--name", "verbose")
+    assert "IPOPT iteration" not in quiet.output
+    assert "mintime csv:ring: IPOPT iteration 0: objective " in verbose.output  # a line every 10 iterations
+    assert "IPOPT iteration 1:" not in verbose.output
+    plans = [json.loads((tmp_path / n / "plan.json").read_text()) for n in ("quiet", "verbose")]
+    assert plans[0] == plans[1]
+    rows = [run_json(tmp_path, n).iloc[0] for n in ("quiet", "verbose")]
+    assert rows[0].run_key == rows[1].run_key and rows[0].options == rows[1].options
+    resumed = bench("run", "--resume", "--out", str(tmp_path), "--name", "quiet", "-o", "mintime.progress=1")
+    assert resumed.exit_code == 1 and "IPOPT iteration 1:" in resumed.output  # the failed run, retried, shown

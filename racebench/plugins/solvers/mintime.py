@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 
 from racebench import hookimpl
+from racebench.harness.progress import iteration_line
 from racebench.mintime.config import OPTIONS, config_from_values
 from racebench.mintime.diagnose import SUCCESS, failure_message
 from racebench.mintime.nlp import CasadiError
@@ -35,7 +36,7 @@ class MintimeSolver:
         t0 = time.perf_counter()
         cfg = config_from_values(options, vehicle)
         try:
-            run = solve_mintime(seed, vehicle, cfg)
+            run = self._solve(seed, vehicle, cfg)
         except CasadiError as exc:
             return SolverResult(raceline=None, status="failed", solver_status="casadi_error",
                                 message=str(exc), timings_s={"total": time.perf_counter() - t0})
@@ -67,6 +68,16 @@ class MintimeSolver:
         return SolverResult(raceline=None, status="failed", message=message,
                             solver_status=sol.return_status, iterations=iterations,
                             timings_s=timings, metrics=metrics, history=sol.history)
+
+
+    @staticmethod
+    def _solve(seed: Raceline, vehicle: Vehicle, cfg):
+        """The solve, with IPOPT's iterations shown when ``progress`` asks for them."""
+        if not cfg.progress:
+            return solve_mintime(seed, vehicle, cfg)
+        with iteration_line(f"mintime {seed.track.name}", cfg.progress) as report:
+            return solve_mintime(seed, vehicle, cfg, on_iteration=lambda i, f, violation: report(
+                i, f"IPOPT iteration {i}: objective {f:.6g}, violation {violation:.1e}"))
 
 
 @hookimpl

@@ -194,3 +194,18 @@ def test_cl_mc_and_expert_seeds_reach_the_same_lap_time(tum_racecar, tmp_path, m
         laps[name], iterations[name] = result.raceline.lap_time_s, result.iterations
     assert max(laps.values()) < 1.005 * min(laps.values()), laps
     assert len(set(iterations.values())) > 1  # the seed does reach IPOPT
+
+
+def test_progress_shows_ipopt_iterations_and_changes_nothing_else(tum_racecar, capsys):
+    """``progress=5`` outside a terminal: a line every 5 IPOPT iterations; same solve as without."""
+    track = circle(50.0, 5.0, 10.0)
+    given = {"step_m": "10", "max_iter": "12", "verify": "false"}
+    quiet = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, given))
+    assert capsys.readouterr().out == ""
+    shown = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {**given, "progress": "5"}))
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.partition(": objective ")[0] for line in lines] == [
+        f"mintime circle: IPOPT iteration {i}" for i in (0, 5, 10)]
+    assert all(", violation " in line for line in lines)
+    assert (shown.iterations, shown.solver_status) == (quiet.iterations, quiet.solver_status)
+    assert shown.metrics["objective"] == quiet.metrics["objective"]  # bit for bit: the callback only reads
