@@ -26,6 +26,8 @@ differentiate it (slow to build); ``mx`` differentiates the MX graph (slow to ev
 from __future__ import annotations
 
 import contextlib
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -97,16 +99,36 @@ class IterationCallback(ca.Callback):
         return ca.Sparsity.dense(n, 1) if n else ca.Sparsity(0, 0)
 
     def eval(self, arg):
-        try:
-            if self.on_iteration is not None:
-                g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
-                violation = float(np.max(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0), initial=0.0))
-                self.on_iteration(self.count, float(arg[ca.nlpsol_out().index("f")]), violation)
-        except KeyboardInterrupt:  # Ctrl-C arrives here, in Python: stop IPOPT, re-raised by solve()
-            self.interrupted = True
+        if self.interrupted:  # Ctrl-C (see :func:`ctrl_c_stops`): ask IPOPT to stop
             return [1]
+        if self.on_iteration is not None:
+            g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+            violation = float(np.max(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0), initial=0.0))
+            self.on_iteration(self.count, float(arg[ca.nlpsol_out().index("f")]), violation)
         self.count += 1
         return [0]
+
+
+@contextlib.contextmanager
+def ctrl_c_stops(callback: IterationCallback):
+    """Ctrl-C during a watched solve stops IPOPT at its next iteration, then raises
+    KeyboardInterrupt. (Raised inside CasADi's callback it would end the solve as a failure,
+    ``NonIpopt_Exception_Thrown``, and the interrupt would be lost.) Main thread only."""
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield
+        return
+
+    def stop(_signum, _frame):
+        callback.interrupted = True
+
+    signal.signal(signal.SIGINT, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if callback.interrupted:
+        raise KeyboardInterrupt
 
 
 @dataclass(frozen=True)
@@ -408,13 +430,11 @@ class Transcription:
             args["lam_g0"] = lam_g0
         t0 = time.perf_counter()
         try:
-            with casadi_errors():
+            with ctrl_c_stops(self._callback) if on_iteration else contextlib.nullcontext(), casadi_errors():
                 sol = solver(**args)
         finally:
             if on_iteration:
                 self._callback.on_iteration = None
-        if on_iteration and self._callback.interrupted:
-            raise KeyboardInterrupt
         wall = time.perf_counter() - t0
         st = solver.stats()
         w = np.asarray(sol["x"]).ravel()

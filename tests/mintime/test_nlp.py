@@ -54,3 +54,26 @@ def test_scaling_modes(tum_racecar):
     assert make_scales("tum", tum_racecar, track).u[1] == 7500.0
     sc = make_scales("vehicle", tum_racecar, track)
     assert sc.x[0] == pytest.approx(0.5 * tum_racecar.v_max_mps) and sc.u[2] == tum_racecar.brake_force_max_n
+
+
+def test_ctrl_c_in_a_watched_solve_stops_ipopt_and_interrupts(tum_racecar):
+    """With the iteration callback, Ctrl-C is a KeyboardInterrupt after IPOPT's next iteration,
+    not a solve that failed with NonIpopt_Exception_Thrown (and an interrupt lost)."""
+    import signal
+
+    from racebench.mintime.seed import geometry_seed
+    from racebench.raceline import Raceline
+
+    track = circle(40.0, 5.0, 10.0)
+    tr = Transcription(track, tum_racecar, parse_options({"step_m": "10"}, tum_racecar))
+    init = geometry_seed(tr.grid, Raceline(track, np.zeros(track.n_points)), tum_racecar, 20.0)
+    seen = []
+
+    def on_iteration(i, objective, violation):
+        seen.append(i)
+        if i == 2:
+            signal.raise_signal(signal.SIGINT)
+
+    with pytest.raises(KeyboardInterrupt):
+        tr.solve(tr.pack(init.x, init.u, init.xc, init.gamma_c), on_iteration=on_iteration)
+    assert seen == [0, 1, 2] and signal.getsignal(signal.SIGINT) is signal.default_int_handler
