@@ -16,12 +16,13 @@ from pathlib import Path
 import click
 from rich.console import Console
 from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from racebench.errors import InputError, Notice, RacebenchError
-from racebench.harness.planning import AUTO_VEHICLE, TrackResolver, plan_runs, split_names
+from racebench.harness.planning import (AUTO_VEHICLE, GRID_OPTION, TrackResolver, display_keys, follow_step, plan_runs,
+                                        split_names)
 from racebench.harness.presets import PRESETS
+from racebench.harness.progress import Steps
 from racebench.harness.plugins import load_registry
 from racebench.harness.records import Status
 from racebench.harness.results import ResultStore
@@ -160,6 +161,10 @@ def _parse_options(pairs: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
+VERBOSE_EVERY = 10
+"""``--verbose``: the display option ``progress`` of every plugin of the run that has one, at
+this value (a line every 10 IPOPT iterations in a log; every iteration in place on a terminal)."""
+
 PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", "vehicles": "vehicles",
              "step_m": "step_m", "repeat": "repeat", "seed_mode": "options", "option_pairs": "options"}
 """Options of ``bench run`` that define a plan (a resume must not contradict them)."""
@@ -174,7 +179,8 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
 @click.option("--vehicle", "vehicles", default=AUTO_VEHICLE, show_default=True,
               help="Vehicles by name or TOML path, comma-separated; 'auto' = each track's default.")
 @click.option("--step", "step_m", type=float, default=DEFAULT_STEP_M, show_default=True,
-              help="Arc-length step of the track grid [m] (RoboRacer tracks use ≤ 0.1 m).")
+              help="Arc-length step of the run's grid [m]: the seed's, and mintime's collocation step when given "
+                   "(else mintime's own 3 m; -o mintime.step_m=X sets it apart). RoboRacer tracks use ≤ 0.1 m.")
 @click.option("--repeat", type=click.IntRange(1), default=1, show_default=True, help="Repetitions of each run.")
 @click.option("--seed", "seed_mode", default=None,
               help="How a solver uses the seed (mintime: geometry|full); a comma list runs each mode.")
@@ -201,9 +207,11 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
               help="BLAS/OpenMP/torch threads of each worker (default: cores / workers).")
 @click.option("--retries", type=click.IntRange(0), default=1, show_default=True,
               help="Times a run is retried when its worker process dies (then it is recorded as failed).")
+@click.option("--verbose", "-v", is_flag=True,
+              help=f"Show the solvers' iterations as they run (-o mintime.progress={VERBOSE_EVERY}; display only).")
 @click.pass_context
 def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset, option_pairs, out_dir, run_name,
-        resume, workers, executor_name, scheduler, slurm_pairs, threads_per_worker, retries):
+        resume, workers, executor_name, scheduler, slurm_pairs, threads_per_worker, retries, verbose):
     """Run the cross product tracks × vehicles × initializers × solvers and record every run.
 
     Exit codes: 0 all ok or skipped, 1 some run failed, 2 bad input, 130 interrupted.
@@ -225,8 +233,14 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
             seed_mode = None
     for name, why in reg.failed.items():
         console.print(f"[yellow]plugin '{escape(name)}' failed to load and is left out:[/] {escape(why)}", highlight=False)
+    step_given = ctx.get_parameter_source("step_m") == click.core.ParameterSource.COMMANDLINE
+    if step_given:  # a given --step overrides the preset's solver grid as well
+        preset_options = {k: v for k, v in preset_options.items() if k.rpartition(".")[2] != GRID_OPTION}
+    options = {**preset_options, **_parse_options(option_pairs)}
+    if step_given:  # --step is the run's grid: a solver with a grid of its own follows it
+        options = follow_step(reg, solvers, step_m, options)
     args = dict(inits=inits, solvers=solvers, tracks=tracks, vehicles=vehicles, step_m=step_m, repeat=repeat,
-                options={**preset_options, **_parse_options(option_pairs)})
+                options=options)
     if seed_mode:
         modes = split_names(seed_mode)
         args["options"]["seed"] = modes if len(modes) > 1 else modes[0]
@@ -235,7 +249,9 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
     stored = store.read_plan() if resume else None
     if resume and stored is not None:
         given = [p for p in PLAN_ARGS if ctx.get_parameter_source(p) == click.core.ParameterSource.COMMANDLINE]
-        args = _resume_args(stored, args, given, store.root)
+        args = _resume_args(stored, args, given, store.root, display_keys(reg, args["options"]))
+    if verbose:
+        args["options"] = {**_verbose_options(reg, args["solvers"], args["inits"]), **args["options"]}
     resolver = TrackResolver(reg)
 
     def make_plan():
@@ -257,20 +273,19 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
         if not resume and store.rows():
             raise RacebenchError(f"{store.root} already holds {len(store.rows())} runs: use --resume or another --name")
         if stored is None:
-            store.write_plan({"command": {k: v for k, v in args.items()}, "keys": plan.keys})
+            shown = display_keys(reg, args["options"])  # what is shown is no part of the plan
+            command = {**args, "options": {k: v for k, v in args["options"].items() if k not in shown}}
+            store.write_plan({"command": command, "keys": plan.keys})
         console.print(f"[bold]{len(plan.items)} runs[/] → {store.root}"
                       + (f" on {executor.workers} {executor.name} workers" if executor.workers > 1 else ""))
         records = []
         try:
-            with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                          console=console, transient=False) as progress:
-                task = progress.add_task("starting", total=len(plan.items))
+            with Steps(console, len(plan.items), "starting") as steps:
                 records = run_plan(
                     plan, reg, store, run_name=run_name, resume=resume, executor=executor,
-                    on_start=lambda spec: progress.update(
-                        task, description=f"{spec.track} · {spec.initializer} → {spec.solver}"
-                        if executor.workers == 1 else f"{executor.workers} workers"),
-                    on_done=lambda rec: progress.advance(task),
+                    on_start=lambda spec: steps.now(_what(spec) if executor.workers == 1
+                                                    else f"{executor.workers} workers"),
+                    on_done=lambda rec: steps.done(f"{_what(rec)}: {rec.shown_status}", seconds=rec.total_time_s or 0.0),
                 )
         except KeyboardInterrupt:
             done = len(store.done_keys())
@@ -284,6 +299,11 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
     console.print(", ".join(f"{n} {s}" for s, n in counts.items() if n) + f"; results: {store.table_path}")
     if any(r.status == Status.FAILED for r in records):
         sys.exit(EXIT_FAILED)
+
+
+def _what(run) -> str:
+    """A run (spec or record) in a few words: track · seed → solver."""
+    return f"{run.track} · {run.initializer} → {run.solver}"
 
 
 def make_executor(name: str, registry, *, workers: int = 1, scheduler: str | None = None, retries: int = 1,
@@ -311,17 +331,34 @@ def make_executor(name: str, registry, *, workers: int = 1, scheduler: str | Non
     return executors.slurm_dask(slurm or {}, threads_per_worker or 1)
 
 
-def _resume_args(stored: dict, args: dict, given: list[str], root: Path) -> dict:
-    """The stored plan's arguments; a given argument that contradicts it is refused."""
+def _verbose_options(registry, solvers, inits) -> dict[str, str]:
+    """``--verbose``: ``<plugin>.progress`` for each plugin of the run with that display option."""
+    out = {}
+    for kind, names in (("solvers", solvers), ("initializers", inits)):
+        names = list(getattr(registry, kind)) if split_names(names) == ["all"] else split_names(names)
+        for n in names:
+            plugin = getattr(registry, kind).get(n)
+            if any(o.name == "progress" and o.display for o in getattr(plugin, "options", ())):
+                out[f"{n}.progress"] = str(VERBOSE_EVERY)
+    return out
+
+
+def _resume_args(stored: dict, args: dict, given: list[str], root: Path, shown: set[str] = frozenset()) -> dict:
+    """The stored plan's arguments; a given argument that contradicts it is refused. Given
+    display-only options (``shown``) are no part of a plan: they are kept, never compared."""
     plan = dict(stored["command"])
     for param in given:
         key = {"option_pairs": "options", "seed_mode": "options"}.get(param, param)
         mine, theirs = args[key], plan.get(key)
         if key == "options":
-            mine, theirs = {k: str(v) for k, v in mine.items()}, {k: str(v) for k, v in (theirs or {}).items()}
+            mine = {k: str(v) for k, v in mine.items() if k not in shown}
+            theirs = {k: str(v) for k, v in (theirs or {}).items()}
+            if not mine and param == "option_pairs":  # only display options given: no plan restated
+                continue
         if mine != theirs:
             raise InputError(f"--resume: {root} holds the plan {key}={theirs!r}, not {mine!r} "
                              f"(leave the argument out to finish the stored plan, or use another --name)")
+    plan["options"] = {**plan.get("options", {}), **{k: v for k, v in args["options"].items() if k in shown}}
     return plan
 
 
@@ -330,11 +367,20 @@ def _latest_run(out_dir: Path) -> str | None:
     return runs[-1].parent.name if runs else None
 
 
+def grid_cell(rec) -> str:
+    """The grids of a run [m]: the seed's, then the solver's where it has its own (``2→6``)."""
+    seed_m, solver_m = rec.step_m, rec.metrics.get(GRID_OPTION)
+    if solver_m is None or abs(solver_m - seed_m) <= 1e-6 * seed_m:
+        return f"{seed_m:.3g}"
+    return f"{seed_m:.3g}→{solver_m:.3g}"
+
+
 def summary_table(records) -> Table:
-    """One line per run; the reasons of skipped and failed runs go in the caption."""
+    """One line per run, with the grids it used; the reasons of skipped and failed runs go in the caption."""
     table = Table(title="summary", title_justify="left", caption_justify="left")
     for col, justify in [("track", "left"), ("vehicle", "left"), ("init", "left"), ("solver", "left"),
-                         ("rep", "right"), ("status", "left"), ("iter", "right"), ("init [s]", "right"),
+                         ("rep", "right"), ("grid [m]", "right"), ("status", "left"), ("iter", "right"),
+                         ("init [s]", "right"),
                          ("solve [s]", "right"), ("lap [s]", "right")]:
         table.add_column(col, justify=justify, no_wrap=True)
     style = {"ok": "green", "failed": "red", "skipped": "yellow", "resumed": "dim"}
@@ -342,7 +388,7 @@ def summary_table(records) -> Table:
     for r in records:
         status = r.shown_status
         table.add_row(
-            r.track, r.vehicle, r.initializer, r.solver, str(r.repetition),
+            r.track, r.vehicle, r.initializer, r.solver, str(r.repetition), grid_cell(r),
             f"[{style.get(status, '')}]{status}[/]", _cell(r.iterations, "d"),
             _cell(r.init_time_s, ".3f"), _cell(r.solve_time_s, ".3f"), _cell(r.lap_time_s, ".3f"),
         )

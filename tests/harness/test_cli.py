@@ -1,10 +1,12 @@
 """The bench command line, run as a user would."""
 
+import json
 import subprocess
 import sys
 
 import numpy as np
 import pandas as pd
+import pytest
 from click.testing import CliRunner
 
 from racebench.harness.cli import main
@@ -237,6 +239,7 @@ def test_gt_lines_are_built_on_first_use(tmp_path):
     res = bench("run", "--init", "gt", "--track", "tum:Spielberg", "--out", str(tmp_path), "--name", "gt")
     assert res.exit_code == 0, res.output
     assert "notice: building the expert lines (gt) of 1 circuits" in res.output
+    assert "done 1/1: gt Spielberg (" in res.output  # no terminal: a line per built line
     assert run_json(tmp_path, "gt").status.tolist() == ["ok"]
     again = bench("run", "--init", "gt", "--track", "tum:Spielberg", "--out", str(tmp_path), "--name", "gt2")
     assert again.exit_code == 0 and "notice" not in again.output
@@ -252,3 +255,68 @@ def test_a_preset_fills_only_what_is_not_given(tmp_path):
     assert (command["tracks"], command["inits"], command["solvers"]) == ("builtin:hairpin", "cl", "qss")
     assert command["vehicles"] == "f1"  # from the preset
     assert command["options"] == {}  # the preset's seed modes and mintime step: qss has neither
+
+
+def test_without_a_terminal_each_finished_run_is_one_line(tmp_path):
+    """CliRunner's stdout is no terminal (a log, CI): a plain line per run, not a bar at the end."""
+    res = bench("run", "--init", "cl,mc", "--track", "builtin:hairpin", "--out", str(tmp_path), "--name", "log")
+    assert res.exit_code == 0, res.output
+    lines = [line for line in res.output.splitlines() if line.startswith("done ")]
+    assert [line.split(" (")[0] for line in lines] == ["done 1/2: builtin:hairpin · cl → qss: ok",
+                                                        "done 2/2: builtin:hairpin · mc → qss: ok"]
+    assert all(line.endswith(" s)") for line in lines) and "2/2 0:0" not in res.output  # no bar
+
+
+def ring_csv(path, radius_m=120.0, half_width_m=6.0, n=400):
+    """A ring track file (TUM format): 754 m, the smallest full-size problem for mintime."""
+    phi = np.arange(n) * 2 * np.pi / n
+    rows = [f"{radius_m * np.cos(p):.4f},{radius_m * np.sin(p):.4f},{half_width_m},{half_width_m}" for p in phi]
+    path.write_text("# x_m,y_m,w_tr_right_m,w_tr_left_m\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def test_step_is_the_solvers_grid_unless_its_own_option_says_otherwise(tmp_path):
+    """Issue 22: --step 6 collocates mintime on 6 m (not its own 3 m); -o mintime.step_m=12 wins."""
+    common = ["run", "--init", "cl", "--solver", "mintime", "--track", str(ring_csv(tmp_path / "ring.csv")),
+              "--vehicle", "f1", "--step", "6", "-o", "mintime.max_iter=1", "-o", "mintime.verify=false",
+              "--out", str(tmp_path)]
+    follows = bench(*common, "--name", "follows")
+    own = bench(*common, "-o", "mintime.step_m=12", "--name", "own")
+    a, b = run_json(tmp_path, "follows").iloc[0], run_json(tmp_path, "own").iloc[0]
+    assert a.step_m == pytest.approx(2 * np.pi * 120 / 126) and a.metric_step_m == pytest.approx(a.step_m)
+    assert json.loads(a.solver_options)["step_m"] == 6.0  # in the run key, as -o mintime.step_m=6 would be
+    assert b.step_m == a.step_m and b.metric_step_m == pytest.approx(2 * np.pi * 120 / 63)
+    assert "5.98 │" in follows.output and "5.98→12" in own.output  # the summary's grid column: seed→solver
+
+
+def test_the_study_presets_grid_stays_and_a_given_step_overrides_it(tmp_path):
+    """The study's 6 m mintime grid is unchanged; --step given as well is the run's grid (no solve:
+    gt declines a track without an expert line, so only the plan is written)."""
+    ring = ring_csv(tmp_path / "ring.csv")
+
+    def options(*extra, name):
+        res = bench("run", "--preset", "study", "--init", "gt", "--track", str(ring), "--workers", "1", *extra,
+                    "--out", str(tmp_path), "--name", name)
+        assert res.exit_code == 0, res.output
+        return json.loads((tmp_path / name / "plan.json").read_text())["command"]["options"]
+
+    assert options(name="study")["mintime.step_m"] == "6"
+    assert options("--step", "3", name="step3")["mintime.step_m"] == "3.0"
+
+
+def test_verbose_shows_ipopt_iterations_and_a_resume_may_add_them(tmp_path):
+    """--verbose (and -o mintime.progress=N) only show: the run key, the row's options and the
+    stored plan stay as without, so a resume may add or drop them."""
+    args = ["run", "--init", "cl", "--solver", "mintime", "--track", str(ring_csv(tmp_path / "ring.csv")),
+            "--vehicle", "f1", "-o", "mintime.step_m=12", "-o", "mintime.max_iter=1", "-o", "mintime.verify=false",
+            "--out", str(tmp_path)]
+    quiet, verbose = bench(*args, "--name", "quiet"), bench(*args, "--verbose", "--name", "verbose")
+    assert "IPOPT iteration" not in quiet.output
+    assert "mintime csv:ring: IPOPT iteration 0: objective " in verbose.output  # a line every 10 iterations
+    assert "IPOPT iteration 1:" not in verbose.output
+    plans = [json.loads((tmp_path / n / "plan.json").read_text()) for n in ("quiet", "verbose")]
+    assert plans[0] == plans[1]
+    rows = [run_json(tmp_path, n).iloc[0] for n in ("quiet", "verbose")]
+    assert rows[0].run_key == rows[1].run_key and rows[0].options == rows[1].options
+    resumed = bench("run", "--resume", "--out", str(tmp_path), "--name", "quiet", "-o", "mintime.progress=1")
+    assert resumed.exit_code == 1 and "IPOPT iteration 1:" in resumed.output  # the failed run, retried, shown
