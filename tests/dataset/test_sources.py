@@ -23,7 +23,7 @@ def test_builtin_sources_are_registered():
     assert {"f1-race", "tracinginsights", "fastf1", "csv"} <= set(sources)
     with pytest.raises(InputError, match="unknown telemetry source 'nope'"):
         resolve_source("nope", sources)
-    with pytest.raises(InputError, match="needs a location: --source csv:PATH"):
+    with pytest.raises(InputError, match="found no data .*: set RACEBENCH_DATA to the data folder or give --source csv:PATH"):
         resolve_source("csv", sources)
 
 

@@ -275,9 +275,11 @@ def ring_csv(path, radius_m=120.0, half_width_m=6.0, n=400):
     return path
 
 
-def test_step_is_the_solvers_grid_unless_its_own_option_says_otherwise(tmp_path):
+def test_step_is_the_solvers_grid_unless_its_own_option_says_otherwise(tmp_path, monkeypatch):
     """Issue 22: --step 6 collocates mintime on 6 m (not its own 3 m); -o mintime.step_m=12 wins."""
-    common = ["run", "--init", "cl", "--solver", "mintime", "--track", str(ring_csv(tmp_path / "ring.csv")),
+    monkeypatch.chdir(tmp_path)  # a short track name: the summary table keeps every column
+    ring_csv(tmp_path / "ring.csv")
+    common = ["run", "--init", "cl", "--solver", "mintime", "--track", "ring.csv",
               "--vehicle", "f1", "--step", "6", "-o", "mintime.max_iter=1", "-o", "mintime.verify=false",
               "--out", str(tmp_path)]
     follows = bench(*common, "--name", "follows")
