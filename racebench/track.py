@@ -29,6 +29,7 @@ from scipy.interpolate import CubicSpline
 from scipy.sparse.linalg import spsolve
 from scipy.spatial import cKDTree
 
+from racebench import limits
 from racebench.errors import InputError, Notice
 
 DEFAULT_STEP_M = 2.0
@@ -132,6 +133,9 @@ class Track:
                 f"{where}: reference line is not closed: the gap from the last point back to the "
                 f"first is {closing:.1f} m, {closing / np.median(seg[:-1]):.0f}× the median spacing"
             )
+        if seg.sum() > limits.MAX_TRACK_LENGTH_M:
+            raise InputError(f"{where}: the reference line is {seg.sum():,.0f} m long, beyond the limit of "
+                             f"{limits.MAX_TRACK_LENGTH_M:,.0f} m (racebench.limits.MAX_TRACK_LENGTH_M; coordinates are in m)")
         _check_self_intersection(x, y, where, min_separation_m=_min_separation(wr, wl))
 
         # Periodic interpolating spline through the raw points (chord-length parameter u),
@@ -153,7 +157,7 @@ class Track:
         speed = np.linalg.norm(fine(u_quad, 1), axis=1)
         arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(u_quad))])
         length = float(arc[-1])
-        n = max(int(round(length / step_m)), MIN_RAW_POINTS)
+        n = _grid_points(length, step_m, where)
         s_grid = np.arange(n) * (length / n)
         u_grid = np.interp(s_grid, arc, u_quad)
         gx, gy = fine(u_grid).T
@@ -189,7 +193,7 @@ class Track:
 
     def resampled(self, step_m: float) -> "Track":
         """The same reference line on another arc-length grid (lines are interpolated)."""
-        n = max(int(round(self.length_m / step_m)), MIN_RAW_POINTS)
+        n = _grid_points(self.length_m, step_m, self.source or self.name)
         s = np.arange(n) * (self.length_m / n)
         x, y = self.position(s)
         lines = {k: self.interp(v, s) for k, v in self.lines.items()}
@@ -414,15 +418,36 @@ def _heading_curvature(spl: CubicSpline, s) -> tuple[np.ndarray, np.ndarray]:
     return heading, kappa
 
 
+def _grid_points(length_m: float, step_m: float, where: str) -> int:
+    """Points of the grid of ``step_m`` on a line ``length_m`` long, within :data:`limits.MAX_GRID_POINTS`."""
+    n = max(int(round(min(length_m / step_m, 1e18))), MIN_RAW_POINTS)
+    if n > limits.MAX_GRID_POINTS:
+        raise InputError(f"{where}: a {step_m:g} m step gives {n:,} grid points on {length_m:.0f} m, beyond the "
+                         f"limit of {limits.MAX_GRID_POINTS:,} (racebench.limits.MAX_GRID_POINTS); use a step of at "
+                         f"least {length_m / limits.MAX_GRID_POINTS:.3g} m")
+    return n
+
+
 def _validate_raw(x, y, wr, wl, where: str) -> None:
+    """Refuse what no track can be: mismatched or too few or too many points, non-finite numbers,
+    coordinates beyond :data:`limits.MAX_COORD_M`, widths ≤ 0 or beyond :data:`limits.MAX_HALF_WIDTH_M`."""
     if not (len(x) == len(y) == len(wr) == len(wl)):
         raise InputError(f"{where}: x, y and widths have different lengths")
     if len(x) < MIN_RAW_POINTS:
         raise InputError(f"{where}: needs at least {MIN_RAW_POINTS} points (got {len(x)})")
+    limits.check_count(len(x), limits.MAX_TRACK_POINTS, f"{where}: points", "MAX_TRACK_POINTS")
     for label, arr in (("x_m", x), ("y_m", y), ("w_tr_right_m", wr), ("w_tr_left_m", wl)):
         bad = np.flatnonzero(~np.isfinite(arr))
         if len(bad):
             raise InputError(f"{where}: row {bad[0] + 1}: {label} is not a finite number ({arr[bad[0]]})")
+    for label, arr, limit, name in (("x_m", x, limits.MAX_COORD_M, "MAX_COORD_M"),
+                                    ("y_m", y, limits.MAX_COORD_M, "MAX_COORD_M"),
+                                    ("w_tr_right_m", wr, limits.MAX_HALF_WIDTH_M, "MAX_HALF_WIDTH_M"),
+                                    ("w_tr_left_m", wl, limits.MAX_HALF_WIDTH_M, "MAX_HALF_WIDTH_M")):
+        bad = np.flatnonzero(np.abs(arr) > limit)
+        if len(bad):
+            raise InputError(f"{where}: row {bad[0] + 1}: {label} = {arr[bad[0]]:g} is beyond ±{limit:g} m "
+                             f"(racebench.limits.{name})")
     for label, arr in (("w_tr_right_m", wr), ("w_tr_left_m", wl)):
         bad = np.flatnonzero(arr <= 0)
         if len(bad):
@@ -571,13 +596,12 @@ def read_track_csv(path: Path | str, *, name: str | None = None, step_m: float =
 def read_numeric_csv(path: Path | str, n_cols: int) -> np.ndarray:
     """Rows of a comma-separated numeric file (``#`` lines are comments), with row-exact errors."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
-    rows = []
+    data = limits.read_capped(path, limits.MAX_TRACK_FILE_BYTES, "track file", "MAX_TRACK_FILE_BYTES")
     try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot be read ({exc})") from None
+        text = data.decode()
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text file (a track is a UTF-8 CSV file)") from None
+    rows = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         line = line.strip()
         if not line or line.startswith("#"):
@@ -589,6 +613,8 @@ def read_numeric_csv(path: Path | str, n_cols: int) -> np.ndarray:
             rows.append([float(p) for p in parts])
         except ValueError:
             raise InputError(f"{path}: line {lineno}: not a number: {line!r}") from None
+        if len(rows) > limits.MAX_TRACK_POINTS:
+            limits.check_count(len(rows), limits.MAX_TRACK_POINTS, f"{path}: data rows", "MAX_TRACK_POINTS")
     if not rows:
         raise InputError(f"{path}: no data rows")
     return np.asarray(rows)

@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
+from racebench import limits
 from racebench.errors import InputError
 
 G_MPS2 = 9.81
@@ -80,6 +81,9 @@ class Vehicle:
     tyre_rear: Tyre
     description: str = ""
     source: str = ""
+    allow_outside_range: tuple[str, ...] = field(default=(), repr=False, compare=False)
+    """Fields this car may have outside their plausible range (:data:`PLAUSIBLE`); not in the repr,
+    so it leaves the vehicle's digest (and run keys) alone."""
 
     @property
     def wheelbase_m(self) -> float:
@@ -101,7 +105,9 @@ class Vehicle:
         return replace(self, drag_coeff_kgpm=drag, lift_coeff_front_kgpm=lift_front, lift_coeff_rear_kgpm=lift_rear)
 
 
-# (section, key, dataclass field, rule) — rule: "pos" > 0, "nonneg" ≥ 0, "share" in [0, 1], "any"
+# (section, key, dataclass field, rule, plausible range) — rule: "pos" > 0, "nonneg" ≥ 0, "share" in [0, 1],
+# "any"; the range spans 1:43 models to heavy trucks and is checked unless the file lists the field in
+# ``allow_outside_range`` (docs/vehicles.md).
 _SCHEMA: list[tuple[str, str, str, str]] = [
     ("chassis", "mass_kg", "mass_kg", "pos"),
     ("chassis", "yaw_inertia_kgm2", "yaw_inertia_kgm2", "pos"),
@@ -132,6 +138,64 @@ _SCHEMA: list[tuple[str, str, str, str]] = [
 _TYRE_SCHEMA = [("B", "pos"), ("C", "pos"), ("E", "any"), ("fz0_n", "pos"), ("eps", "any")]
 _RULE_TEXT = {"pos": "must be > 0", "nonneg": "must be ≥ 0", "share": "must be between 0 and 1", "any": ""}
 
+PLAUSIBLE: dict[str, tuple[float, float]] = {
+    "chassis.mass_kg": (0.1, 50_000.0),
+    "chassis.yaw_inertia_kgm2": (1e-5, 1e6),
+    "chassis.cog_to_front_m": (0.01, 10.0),
+    "chassis.cog_to_rear_m": (0.01, 10.0),
+    "chassis.track_width_front_m": (0.01, 5.0),
+    "chassis.track_width_rear_m": (0.01, 5.0),
+    "chassis.cog_height_m": (0.0, 5.0),
+    "chassis.width_m": (0.01, 5.0),
+    "chassis.optimization_width_m": (0.01, 10.0),
+    "aero.drag_coeff_kgpm": (0.0, 100.0),
+    "aero.lift_coeff_front_kgpm": (0.0, 100.0),
+    "aero.lift_coeff_rear_kgpm": (0.0, 100.0),
+    "powertrain.power_max_w": (1.0, 1e7),
+    "powertrain.drive_force_max_n": (0.01, 1e6),
+    "powertrain.brake_force_max_n": (0.01, 1e6),
+    "powertrain.rolling_resistance": (0.0, 0.5),
+    "powertrain.v_max_mps": (0.1, 200.0),
+    "steering.steer_max_rad": (0.01, 1.5),
+    "actuators.t_steer_s": (1e-4, 10.0),
+    "actuators.t_drive_s": (1e-4, 10.0),
+    "actuators.t_brake_s": (1e-4, 10.0),
+    "tyres.mu": (0.01, 5.0),
+    "tyres.*.B": (0.1, 100.0),
+    "tyres.*.C": (0.1, 5.0),
+    "tyres.*.E": (-10.0, 10.0),
+    "tyres.*.fz0_n": (0.01, 1e6),
+    "tyres.*.eps": (-1.0, 1.0),
+}
+"""Plausible range [low, high] of each field (``tyres.*`` for both axles); a value outside is an
+error naming the field and its range unless the field is listed in ``allow_outside_range``."""
+OVERRIDE_KEY = "allow_outside_range"
+
+
+def _plausible(field_name: str) -> tuple[float, float] | None:
+    parts = field_name.split(".")
+    return PLAUSIBLE.get(field_name) or (PLAUSIBLE.get(f"tyres.*.{parts[-1]}") if len(parts) == 3 else None)
+
+
+def _check_range(where: str, field_name: str, value: float, allowed: frozenset[str]) -> None:
+    bounds = _plausible(field_name)
+    if bounds is None or field_name in allowed or bounds[0] <= value <= bounds[1]:
+        return
+    raise InputError(f"{where}: field '{field_name}' = {value:g} is outside the plausible range "
+                     f"[{bounds[0]:g}, {bounds[1]:g}] (list it in {OVERRIDE_KEY} for an unusual car, docs/vehicles.md)")
+
+
+def _overrides(data: dict, where: str) -> frozenset[str]:
+    """The fields the file allows outside their plausible range; each must be a known field."""
+    value = data.get(OVERRIDE_KEY, [])
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise InputError(f"{where}: field '{OVERRIDE_KEY}' must be a list of field names such as \"chassis.mass_kg\"")
+    known = {f"{s}.{k}" for s, k, *_ in _SCHEMA} | {f"tyres.{a}.{k}" for a in ("front", "rear") for k, _ in _TYRE_SCHEMA}
+    for name in value:
+        if name not in known:
+            raise InputError(f"{where}: {OVERRIDE_KEY}: unknown field '{name}'")
+    return frozenset(value)
+
 
 def _number(where: str, field_name: str, value, rule: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -151,7 +215,8 @@ def vehicle_from_dict(data: dict, where: str = "vehicle") -> Vehicle:
     name = data.get("name")
     if not isinstance(name, str) or not name:
         raise InputError(f"{where}: field 'name' must be a non-empty string")
-    known_sections = {s for s, *_ in _SCHEMA} | {"name", "description", "source"}
+    known_sections = {s for s, *_ in _SCHEMA} | {"name", "description", "source", OVERRIDE_KEY}
+    outside = _overrides(data, where)
     for key in data:
         if key not in known_sections:
             raise InputError(f"{where}: unknown field '{key}'")
@@ -162,6 +227,7 @@ def vehicle_from_dict(data: dict, where: str = "vehicle") -> Vehicle:
         if key not in table:
             raise InputError(f"{where}: missing field '{section}.{key}'")
         values[attr] = _number(where, f"{section}.{key}", table[key], rule)
+        _check_range(where, f"{section}.{key}", values[attr], outside)
     for section in {s for s, *_ in _SCHEMA}:
         allowed = {k for s, k, *_ in _SCHEMA if s == section} | ({"front", "rear"} if section == "tyres" else set())
         for key in data[section]:
@@ -179,29 +245,26 @@ def vehicle_from_dict(data: dict, where: str = "vehicle") -> Vehicle:
             if key not in table:
                 raise InputError(f"{where}: missing field 'tyres.{axle}.{key}'")
             tyre[key] = _number(where, f"tyres.{axle}.{key}", table[key], rule)
+            _check_range(where, f"tyres.{axle}.{key}", tyre[key], outside)
         values[f"tyre_{axle}"] = Tyre(**tyre)
     if values["optimization_width_m"] < values["width_m"]:
         raise InputError(f"{where}: field 'chassis.optimization_width_m' must be ≥ chassis.width_m")
     return Vehicle(name=name, description=str(data.get("description", "")), source=str(data.get("source", "")),
-                   **values)
+                   allow_outside_range=tuple(sorted(outside)), **values)
 
 
 def load_vehicle(path: Path | str) -> Vehicle:
-    """Read and validate a vehicle TOML file."""
+    """Read and validate a vehicle TOML file (a regular file of at most
+    :data:`limits.MAX_VEHICLE_FILE_BYTES`: a pipe or device is refused, never read)."""
     path = Path(path)
+    data = limits.read_capped(path, limits.MAX_VEHICLE_FILE_BYTES, "vehicle file", "MAX_VEHICLE_FILE_BYTES")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such vehicle file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, not a vehicle TOML file") from None
+        doc = tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a text file (a vehicle is a UTF-8 TOML file)") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
-    return vehicle_from_dict(data, where=str(path))
+    return vehicle_from_dict(doc, where=str(path))
 
 
 def vehicle_fields() -> list[str]:

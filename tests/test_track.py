@@ -220,3 +220,46 @@ def test_width_up_to_the_radius_is_accepted():
     th = np.linspace(0.0, 2 * np.pi, 100, endpoint=False)
     Track.from_grid(8 * np.cos(th), 8 * np.sin(th), np.full(100, 1.0), np.full(100, 8.0),
                     length_m=16 * np.pi, name="ring8")
+
+
+def test_a_track_file_beyond_the_point_limit_is_refused_in_one_line(tmp_path):
+    from racebench.limits import MAX_TRACK_POINTS
+
+    rows = "1,2,3,4\n" * (MAX_TRACK_POINTS + 1)  # refused while reading, before any fit
+    with pytest.raises(InputError, match=r"t.csv: data rows: 100,001 exceeds .*limits.MAX_TRACK_POINTS"):
+        read_track_csv(write(tmp_path, rows))
+
+
+def test_a_track_file_beyond_the_size_limit_is_refused_unread(tmp_path):
+    from racebench.limits import MAX_TRACK_FILE_BYTES
+
+    path = tmp_path / "huge.csv"
+    with open(path, "wb") as fh:
+        fh.truncate(MAX_TRACK_FILE_BYTES + 1)
+    with pytest.raises(InputError, match=r"huge.csv: .* bytes exceed .*MAX_TRACK_FILE_BYTES"):
+        read_track_csv(path)
+
+
+@pytest.mark.parametrize("scale", [1e300, 3e6])
+def test_absurd_coordinates_are_refused_naming_row_and_column(tmp_path, good_rows, scale):
+    rows = [[x * scale, y * scale, wr, wl] for x, y, wr, wl in good_rows]
+    with pytest.raises(InputError, match=r"t.csv: row 1: x_m = .* is beyond ±1e\+08 m .*MAX_COORD_M"):
+        read_track_csv(write(tmp_path, rows_text(rows)))
+
+
+def test_a_track_longer_than_the_limit_is_refused_before_it_is_sampled(tmp_path, good_rows):
+    rows = [[x * 1e4, y * 1e4, wr, wl] for x, y, wr, wl in good_rows]  # a 3 000 km circle
+    with pytest.raises(InputError, match=r"t.csv: the reference line is 3,14.* m long, .*MAX_TRACK_LENGTH_M"):
+        read_track_csv(write(tmp_path, rows_text(rows)))
+
+
+def test_absurd_widths_are_refused(tmp_path, good_rows):
+    good_rows[3][3] = 5e4
+    with pytest.raises(InputError, match=r"row 4: w_tr_left_m = 50000 is beyond ±1000 m .*MAX_HALF_WIDTH_M"):
+        read_track_csv(write(tmp_path, rows_text(good_rows)))
+
+
+def test_a_step_that_makes_too_many_grid_points_is_refused_with_the_smallest_step():
+    with pytest.raises(InputError, match=r"a 0.0001 m step gives 62,831,853 grid points .*MAX_GRID_POINTS.*"
+                                         r"use a step of at least 0.0251 m"):
+        Track.from_points(*circle_points(1000.0), name="big", step_m=1e-4)

@@ -64,7 +64,7 @@ def test_missing_and_unknown_fields():
 
 
 def test_bad_files(tmp_path):
-    with pytest.raises(InputError, match="no such vehicle file"):
+    with pytest.raises(InputError, match="no such file"):
         load_vehicle(tmp_path / "none.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("name = 'x'\n[chassis\nmass_kg = 3")
@@ -76,3 +76,35 @@ def test_the_tightest_curvature_is_the_kinematic_steering_limit():
     veh = load_vehicle(VEHICLES / "f1.toml")  # δ_max 0.3 rad, wheelbase 3.6 m
     assert veh.max_curvature_radpm == pytest.approx(np.tan(0.3) / 3.6, rel=1e-12)
     assert 1.0 / veh.max_curvature_radpm == pytest.approx(11.64, abs=0.01)
+
+
+@pytest.mark.parametrize("key, value", [("mass_kg", 1e308), ("mass_kg", 1e-300), ("cog_height_m", 40.0)])
+def test_implausible_values_are_named_with_their_range(key, value):
+    data = base()
+    data["chassis"][key] = value
+    with pytest.raises(InputError, match=rf"car.toml: field 'chassis.{key}' = .* outside the plausible range "
+                                         r"\[.*\] \(list it in allow_outside_range"):
+        vehicle_from_dict(data, where="car.toml")
+
+
+def test_an_unusual_car_lists_its_fields_outside_the_range():
+    data = base()
+    data["chassis"]["mass_kg"] = 80_000.0  # a road train
+    data["allow_outside_range"] = ["chassis.mass_kg"]
+    car = vehicle_from_dict(data, where="car.toml")
+    assert car.mass_kg == 80_000.0 and car.allow_outside_range == ("chassis.mass_kg",)
+    data["chassis"]["mass_kg"] = -1.0  # the hard rules still hold
+    with pytest.raises(InputError, match="'chassis.mass_kg' must be > 0"):
+        vehicle_from_dict(data, where="car.toml")
+    data["allow_outside_range"] = ["chassis.mas_kg"]
+    with pytest.raises(InputError, match="allow_outside_range: unknown field 'chassis.mas_kg'"):
+        vehicle_from_dict(data, where="car.toml")
+
+
+def test_a_vehicle_path_that_is_a_pipe_is_refused_unread(tmp_path):
+    import os
+
+    fifo = tmp_path / "car.toml"
+    os.mkfifo(fifo)
+    with pytest.raises(InputError, match="car.toml: not a regular file"):
+        load_vehicle(fifo)

@@ -15,6 +15,7 @@ import json
 from dataclasses import asdict, dataclass, field
 from typing import Any, Iterable
 
+from racebench import limits
 from racebench.errors import InputError, RacebenchError
 from racebench.harness.plugins import Registry
 from racebench.options import defaults, parse_plugin_options, split_options
@@ -172,6 +173,7 @@ def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initialize
     """The cross product, everything checked: a typo or a bad value fails here, once."""
     if not step_m > 0:
         raise InputError(f"--step must be > 0 (got {step_m:g})")
+    limits.check_count(repetitions, limits.MAX_REPEAT, "--repeat", "MAX_REPEAT")
     plan = Plan()
     init_names = _names(registry, "initializers", initializers, plan)
     solver_names = _names(registry, "solvers", solvers, plan)
@@ -181,6 +183,8 @@ def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initialize
     vehicle_specs = list(dict.fromkeys(split_names(vehicles) or [AUTO_VEHICLE]))
     sweeps = option_sweeps(options or {})
     parsed = [_parse_options(registry, init_names, solver_names, combo) for combo in sweeps]
+    limits.check_count(len(track_names) * len(vehicle_specs) * len(init_names) * len(solver_names) * len(parsed)
+                       * repetitions, limits.MAX_RUNS, "runs in this plan", "MAX_RUNS")
     plan.request = {"tracks": track_names, "vehicles": vehicle_specs, "initializers": init_names,
                     "solvers": solver_names, "repeat": repetitions, "step_m": step_m,
                     "options": dict(sorted((options or {}).items()))}

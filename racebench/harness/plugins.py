@@ -79,7 +79,7 @@ class Registry:
 
     def vehicle(self, spec: str) -> Vehicle:
         """A registered vehicle by name, or a TOML file path."""
-        if spec.endswith(".toml") or Path(spec).is_file():
+        if spec.endswith(".toml") or Path(spec).exists():  # a path: load_vehicle refuses a pipe or device
             return load_vehicle(spec)
         return self.get("vehicles", spec)
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import os
 import time
 import traceback
@@ -82,6 +83,7 @@ def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Regi
             rec.lap_time_s = result.raceline.lap_time_s
         rec.timings_s, rec.metrics = dict(result.timings_s), dict(result.metrics)
         line, history = result.raceline, result.history
+        _refuse_nonfinite_lap(rec)
     except SkipRun as exc:
         rec.status, rec.message = Status.SKIPPED, str(exc)
     except RacebenchError as exc:
@@ -96,6 +98,14 @@ def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Regi
     store.write_run(rec, line, history, seed)
     store.release(spec.key)
     return rec
+
+
+def _refuse_nonfinite_lap(rec: RunRecord) -> None:
+    """A lap time of inf or NaN is no result: an ``ok`` run with one is recorded as failed."""
+    if rec.status == Status.OK and rec.lap_time_s is not None and not math.isfinite(rec.lap_time_s):
+        rec.status = Status.FAILED
+        rec.message = (f"lap time is {rec.lap_time_s} (the solver reported ok; check the vehicle's parameters)"
+                       + (f"; {rec.message}" if rec.message else ""))
 
 
 def run_plan(plan: Plan, registry: Registry, store: ResultStore, *, run_name: str, resume: bool = False,
