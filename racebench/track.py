@@ -10,8 +10,10 @@ Sign conventions: the normal n(s) = (−sin θ, cos θ) points left; a lateral o
 left; ``w_left_m`` and ``w_right_m`` are positive distances to the left and right borders.
 
 Rejected as input (:class:`InputError`, naming the file or track and the row or s): a line that
-crosses itself where the two passes are close along it (a kink, a loop), and a track whose inner
-border lies clearly beyond the reference line's centre of curvature. A crossing of passes far
+crosses itself where the two passes are close along it (a kink, a loop), a track whose inner
+border lies clearly beyond the reference line's centre of curvature, a border that crosses
+itself or the other border between passes far apart along the line (overlapping corridors), and
+inputs beyond the size limits of :mod:`racebench.limits`. A crossing of passes far
 apart along the line is a grade-separated crossover (a figure-eight, Suzuka): accepted with a
 :class:`CrossoverNotice` and listed in :attr:`Track.crossovers`; the Frenet conversions keep a
 point on its own pass there (``s_guess_m``, ``path=True``).
@@ -184,6 +186,7 @@ class Track:
         w_l, w_r = np.asarray(w_left_m, float), np.asarray(w_right_m, float)
         _check_width_vs_curvature(s, kappa, w_l, w_r, float(length_m), source or name)
         crossovers = _crossovers(x, y, s, float(length_m), w_l, w_r, source or name)
+        _check_borders_apart(x, y, s, heading, float(length_m), w_l, w_r, crossovers, source or name)
         return cls(
             name=name, s_m=s, x_m=x, y_m=y, heading_rad=heading, kappa_radpm=kappa,
             w_left_m=w_l, w_right_m=w_r,
@@ -576,6 +579,53 @@ def _crossovers(x, y, s, length: float, w_left, w_right, where: str) -> tuple[Cr
     return tuple(Crossover(s_a_m=float(s_a[k]), s_b_m=float(s_b[k]),
                            x_m=float(p[i[k], 0] + t[k] * e[k, 0]), y_m=float(p[i[k], 1] + t[k] * e[k, 1]),
                            angle_deg=float(angle[k]), radius_m=float(radius[k])) for k in range(len(i)))
+
+
+def _check_borders_apart(x, y, s, heading, length: float, w_left, w_right, crossovers, where: str) -> None:
+    """Reject a track where a border crosses itself or the other border between two passes far
+    apart along the line: their corridors overlap (two straights closer than their widths), so a
+    point there belongs to both and the solver may cut from one pass to the other.
+
+    Both borders are closed polylines on the grid; crossings of their segments are found at once
+    (KD-tree on the segment midpoints, orientation tests). Crossings of segments less than
+    :func:`_min_separation` apart along s are a border folding in a tight corner, which
+    :func:`_check_width_vs_curvature` judges; crossings inside a :class:`Crossover`'s zone are
+    the bridge of a figure-eight (grade-separated), accepted.
+    """
+    from scipy.spatial import cKDTree
+
+    n = len(s)
+    c = np.column_stack([x, y])
+    nrm = np.column_stack([-np.sin(heading), np.cos(heading)])
+    start = np.vstack([c + w_left[:, None] * nrm, c - w_right[:, None] * nrm])  # left 0..n-1, right n..2n-1
+    idx = np.arange(2 * n)
+    nxt = np.where(idx < n, (idx + 1) % n, n + (idx - n + 1) % n)
+    end = start[nxt]
+    seg = end - start
+    reach = float(np.max(np.hypot(seg[:, 0], seg[:, 1])))
+    mid = 0.5 * (start + end)
+    pairs = cKDTree(mid).query_pairs(reach * (1 + 1e-9) + 1e-9, output_type="ndarray")
+    if len(pairs) == 0:
+        return
+    i, j = pairs[:, 0], pairs[:, 1]
+    s_i, s_j = s[i % n] + 0.5 * length / n, s[j % n] + 0.5 * length / n
+    apart = _along(s_i, s_j, length)
+    far = apart >= _min_separation(w_right, w_left)
+    for cx in crossovers:  # the two passes of a bridge: their corridors cross by design
+        zone = 1.5 * cx.radius_m
+        far &= ~((np.hypot(*(mid[i] - (cx.x_m, cx.y_m)).T) < zone) & (np.hypot(*(mid[j] - (cx.x_m, cx.y_m)).T) < zone))
+    i, j, apart = i[far], j[far], apart[far]
+    a, b, p, q = start[i], end[i], start[j], end[j]
+    o1, o2, o3, o4 = _orient(a, b, p), _orient(a, b, q), _orient(p, q, a), _orient(p, q, b)
+    cross = ((o1 * o2) <= 0) & ((o3 * o4) <= 0) & ~((o1 == 0) & (o2 == 0))
+    if cross.any():
+        k = np.flatnonzero(cross)[np.argmin(np.minimum(i[cross] % n, j[cross] % n))]
+        first, second = sorted([(s[i[k] % n], "left" if i[k] < n else "right"),
+                                (s[j[k] % n], "left" if j[k] < n else "right")])
+        raise InputError(
+            f"{where}: the {first[1]} border at s = {first[0]:.1f} m crosses the {second[1]} border at "
+            f"s = {second[0]:.1f} m ({apart[k]:.0f} m apart along the line): the corridors of two passes "
+            f"overlap there (narrow the widths)")
 
 
 def _orient(a, b, c) -> np.ndarray:

@@ -263,3 +263,30 @@ def test_a_step_that_makes_too_many_grid_points_is_refused_with_the_smallest_ste
     with pytest.raises(InputError, match=r"a 0.0001 m step gives 62,831,853 grid points .*MAX_GRID_POINTS.*"
                                          r"use a step of at least 0.0251 m"):
         Track.from_points(*circle_points(1000.0), name="big", step_m=1e-4)
+
+
+def dumbbell(gap_m: float, neck_m: float = 300.0, lobe_m: float = 60.0, n: int = 2000):
+    """Two round lobes joined by a neck where the passes run parallel ``gap_m`` apart (centre to
+    centre); its tightest radius is 17 m, so only the corridors' overlap can be wrong with it."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    x = (neck_m / 2 + lobe_m) * np.cos(t)
+    squeeze = np.exp(-(x / (neck_m / 3)) ** 4)
+    y = np.sign(np.sin(t)) * (lobe_m * np.abs(np.sin(t)) * (1 - squeeze) + gap_m / 2 * squeeze)
+    return x, y
+
+
+def test_passes_whose_corridors_overlap_are_rejected_naming_both_s():
+    x, y = dumbbell(8.0)
+    narrow = Track.from_points(x, y, np.full(len(x), 3.5), np.full(len(x), 3.5), name="apart")  # 1 m between
+    assert 1 / np.abs(narrow.kappa_radpm).max() > 15.0
+    with pytest.raises(InputError, match=r"wide: the left border at s = \d+\.\d m crosses the left border at "
+                                         r"s = \d+\.\d m \(\d+ m apart along the line\): the corridors of two passes"):
+        Track.from_points(x, y, np.full(len(x), 7.0), np.full(len(x), 7.0), name="wide")  # 14 m wide, 8 m apart
+
+
+def test_one_wide_side_that_reaches_the_other_pass_is_rejected():
+    x, y = dumbbell(8.0)
+    left, right = np.full(len(x), 1.0), np.full(len(x), 1.0)
+    left[(np.abs(x) < 50) & (y < 0)] = 10.0  # the lower pass's inner border reaches past the upper pass
+    with pytest.raises(InputError, match=r"lopsided: the left border at .* crosses the (left|right) border"):
+        Track.from_points(x, y, right, left, name="lopsided")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import os
+import re
 import sys
 import warnings
 from datetime import datetime
@@ -20,6 +21,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from racebench.errors import InputError, Notice, RacebenchError
+from racebench.limits import MAX_NAME_CHARS, MAX_REPEAT, NAME_CHARS, check_run_name
 from racebench.harness.planning import AUTO_VEHICLE, TrackResolver, plan_runs, split_names
 from racebench.harness.presets import PRESETS
 from racebench.harness.plugins import load_registry
@@ -52,6 +54,15 @@ def _show_notice(message, category, filename, lineno, file=None, line=None, _def
         _default(message, category, filename, lineno, file, line)
 
 
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f]")
+
+
+def printable(text: str) -> str:
+    """``text`` with control characters (ANSI escapes, newlines) shown as ``\\xNN``: an error
+    about an input stays one line and never drives the terminal."""
+    return _CONTROL.sub(lambda m: f"\\x{ord(m.group()):02x}", text)
+
+
 class BenchGroup(click.Group):
     """Adds the commands of plugins; reports racebench's own errors as one line (exit 2)."""
 
@@ -65,7 +76,7 @@ class BenchGroup(click.Group):
         try:
             return super().invoke(ctx)
         except RacebenchError as exc:
-            click.echo(click.style("error:", fg="red", bold=True) + f" {exc}", err=True)
+            click.echo(click.style("error:", fg="red", bold=True) + f" {printable(str(exc))}", err=True)
             sys.exit(EXIT_USAGE)
 
 
@@ -169,7 +180,8 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
               help="Vehicles by name or TOML path, comma-separated; 'auto' = each track's default.")
 @click.option("--step", "step_m", type=float, default=DEFAULT_STEP_M, show_default=True,
               help="Arc-length step of the track grid [m] (RoboRacer tracks use ≤ 0.1 m).")
-@click.option("--repeat", type=click.IntRange(1), default=1, show_default=True, help="Repetitions of each run.")
+@click.option("--repeat", type=click.IntRange(1), default=1, show_default=True,
+              help=f"Repetitions of each run (at most {MAX_REPEAT}).")
 @click.option("--seed", "seed_mode", default=None,
               help="How a solver uses the seed (mintime: geometry|full); a comma list runs each mode.")
 @click.option("--preset", type=click.Choice(sorted(PRESETS)), default=None,
@@ -179,7 +191,8 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
               help="Plugin option, repeatable (e.g. -o mintime.max_iter=500); 'bench options NAME' lists them.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("results"),
               show_default=True, help="Output folder.")
-@click.option("--name", "run_name", default=None, help="Run name (sub-folder of --out). Default: a timestamp.")
+@click.option("--name", "run_name", default=None,
+              help=f"Run name (sub-folder of --out): {NAME_CHARS}, at most {MAX_NAME_CHARS}. Default: a timestamp.")
 @click.option("--resume", is_flag=True,
               help="Finish a run folder's stored plan (default: the latest run); failed runs are retried.")
 @click.option("--workers", type=click.IntRange(1), default=1, show_default=True,
@@ -224,9 +237,19 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
     if seed_mode:
         modes = split_names(seed_mode)
         args["options"]["seed"] = modes if len(modes) > 1 else modes[0]
-    run_name = run_name or (_latest_run(out_dir) if resume else None) or datetime.now().strftime("run-%Y%m%d-%H%M%S")
+    if run_name is not None:
+        check_run_name(run_name)
+    if scheduler is not None:
+        check_scheduler_address(scheduler)
+    if resume and run_name is None:
+        run_name = _latest_run(out_dir)
+        if run_name is None:
+            raise InputError(f"--resume: {out_dir} holds no run to resume (give --out the folder above the run's)")
+    run_name = run_name or datetime.now().strftime("run-%Y%m%d-%H%M%S")
     store = ResultStore(out_dir / run_name)
     stored = store.read_plan() if resume else None
+    if resume and stored is None and not store.rows():
+        raise InputError(f"--resume: {store.root} holds no run to resume (no plan.json and no runs)")
     if resume and stored is not None:
         given = [p for p in PLAN_ARGS if ctx.get_parameter_source(p) == click.core.ParameterSource.COMMANDLINE]
         args = _resume_args(stored, args, given, store.root)
@@ -303,6 +326,20 @@ def make_executor(name: str, registry, *, workers: int = 1, scheduler: str | Non
             raise InputError("--executor dask needs --scheduler tcp://HOST:PORT")
         return executors.remote_dask(scheduler, threads_per_worker or 1)
     return executors.slurm_dask(slurm or {}, threads_per_worker or 1)
+
+
+SCHEDULER_ADDRESS = re.compile(r"(?:(?:tcp|tls|ws|wss)://)?(?P<host>[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?"
+                               r"|\[[0-9A-Fa-f:.]+\]):(?P<port>[0-9]{1,5})/?")
+"""A dask scheduler's address: [tcp|tls|ws|wss://]HOST:PORT, HOST a name, an IPv4 or a [bracketed IPv6]."""
+
+
+def check_scheduler_address(address: str) -> str:
+    """``address`` if it is a scheduler address dask can connect to (:data:`SCHEDULER_ADDRESS`)."""
+    match = SCHEDULER_ADDRESS.fullmatch(address.strip())
+    if not match or not 1 <= int(match["port"]) <= 65535:
+        raise InputError(f"--scheduler {ascii(address)}: expected tcp://HOST:PORT (schemes tcp, tls, ws, wss; "
+                         f"port 1-65535), e.g. tcp://10.0.0.5:8786")
+    return address
 
 
 def _resume_args(stored: dict, args: dict, given: list[str], root: Path) -> dict:

@@ -9,6 +9,7 @@ from click.testing import CliRunner
 
 from racebench.harness.cli import main
 from racebench.harness.plugins import load_registry
+from tests.conftest import VEHICLES
 
 
 def bench(*args, cwd=None):
@@ -252,3 +253,56 @@ def test_a_preset_fills_only_what_is_not_given(tmp_path):
     assert (command["tracks"], command["inits"], command["solvers"]) == ("builtin:hairpin", "cl", "qss")
     assert command["vehicles"] == "f1"  # from the preset
     assert command["options"] == {}  # the preset's seed modes and mintime step: qss has neither
+
+
+def one_error_line(res, words):
+    assert res.exit_code == 2 and words in res.output, res.output
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and "\x1b" not in res.output, res.output
+
+
+def test_run_names_are_one_safe_folder_and_never_leave_out(tmp_path):
+    out = tmp_path / "out"
+    for name, words in [("x" * 300, "300 characters exceed the limit of 100"), ("/" * 3000, "3000 characters"),
+                        ("../../../escaped", "a run name is one folder name"), (str(tmp_path / "abs"), "one folder"),
+                        (".", "not starting with '.'"), ("..", "not starting with '.'"),
+                        ("red\x1b[31m", "'red\\x1b[31m'")]:
+        one_error_line(bench("run", "--track", "builtin:hairpin", "--out", str(out), "--name", name), words)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # nothing written, inside --out or out of it
+
+
+def test_resume_with_nothing_to_resume_names_the_folder(tmp_path):
+    one_error_line(bench("run", "--resume", "--out", str(tmp_path)), f"--resume: {tmp_path} holds no run to resume")
+    one_error_line(bench("run", "--resume", "--out", str(tmp_path), "--name", "nothere"),
+                   f"--resume: {tmp_path / 'nothere'} holds no run to resume")
+    assert not (tmp_path / "nothere" / "runs").exists()
+
+
+def test_limits_of_the_run_command_are_one_line(tmp_path):
+    one_error_line(bench("run", "--repeat", "10000000", "--out", str(tmp_path)),
+                   "--repeat: 10,000,000 exceeds the limit of 1,000 (racebench.limits.MAX_REPEAT)")
+    one_error_line(bench("run", "--track", "builtin:hairpin", "--step", "0.0001", "--out", str(tmp_path)),
+                   "grid points on 2172 m, beyond the limit of 250,000 (racebench.limits.MAX_GRID_POINTS)")
+    one_error_line(bench("run", "--track", "builtin:hairpin", "--vehicle", "/dev/zero", "--out", str(tmp_path)),
+                   "/dev/zero: not a regular file")
+
+
+def test_a_scheduler_address_is_checked_before_anything_starts(tmp_path):
+    for address in ("garbage", "tcp://host", "tcp://host:99999", "http://host:8786", "tcp://a b:1"):
+        one_error_line(bench("run", "--executor", "dask", "--scheduler", address, "--out", str(tmp_path)),
+                       f"--scheduler {address!r}: expected tcp://HOST:PORT")
+    from racebench.harness.cli import check_scheduler_address
+
+    for address in ("tcp://10.0.0.5:8786", "localhost:8786", "tls://node-1.cluster:8786", "tcp://[::1]:8786"):
+        assert check_scheduler_address(address) == address
+
+
+def test_an_infinite_lap_is_a_failed_run_with_the_reason(tmp_path):
+    car = tmp_path / "heavy.toml"
+    text = (VEHICLES / "f1.toml").read_text()
+    car.write_text('allow_outside_range = ["chassis.mass_kg"]\n' + text.replace("mass_kg = 800.0", "mass_kg = 1e308", 1))
+    res = bench("run", "--init", "cl", "--track", "builtin:hairpin", "--vehicle", str(car),
+                "--out", str(tmp_path), "--name", "inf")
+    assert res.exit_code == 1, res.output
+    row = run_json(tmp_path, "inf").iloc[0]
+    assert row.status == "failed" and "lap time is inf" in row.message
