@@ -15,7 +15,7 @@ from __future__ import annotations
 import difflib
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 from racebench.errors import InputError
 
@@ -30,7 +30,10 @@ class Option:
 
     ``low``/``high`` bound numbers (inclusive unless ``low_open``/``high_open``); ``choices``
     lists the accepted strings. ``default=None`` means "chosen by the plugin" (for example a
-    step from the vehicle) and is documented in ``help``.
+    step from the vehicle) and is documented in ``help``. A number is finite unless
+    ``allow_inf`` (an option whose help documents what inf means, such as "no time limit").
+    ``check`` (pass-through options) is called as ``check(key, value, where)`` on each value
+    under the prefix and returns it or raises InputError (mintime's ``ipopt.*`` asks IPOPT).
     """
 
     name: str
@@ -42,15 +45,19 @@ class Option:
     low_open: bool = False
     high_open: bool = False
     choices: tuple[str, ...] | None = None
+    allow_inf: bool = False
+    check: Callable[[str, Any, str], Any] | None = None
 
     @property
     def is_passthrough(self) -> bool:
         return self.name.endswith(".*")
 
-    def parse(self, text: Any, where: str) -> Any:
-        """The typed value of ``text``; InputError naming ``where`` (``plugin.key``) if bad."""
+    def parse(self, text: Any, where: str, key: str = "") -> Any:
+        """The typed value of ``text``; InputError naming ``where`` (``plugin.key``) if bad.
+        ``key`` is the name under a pass-through prefix (``tol`` of ``ipopt.tol``)."""
         if self.is_passthrough:
-            return _number_or_text(text)
+            value = _number_or_text(text)
+            return self.check(key, value, where) if self.check is not None else value
         if not isinstance(text, str):
             text = str(text).lower() if isinstance(text, bool) else str(text)
         text = text.strip()
@@ -73,6 +80,8 @@ class Option:
         if self.type in (int, float):
             if isinstance(value, float) and math.isnan(value):
                 raise InputError(f"option {where}={text!r}: must be a number")
+            if isinstance(value, float) and math.isinf(value) and not self.allow_inf:
+                raise InputError(f"option {where}={text!r}: must be a finite number")
             if self.low is not None and (value < self.low or (self.low_open and value == self.low)):
                 raise InputError(f"option {where}={text!r}: must be {'>' if self.low_open else '≥'} {self.low:g}")
             if self.high is not None and (value > self.high or (self.high_open and value == self.high)):
@@ -111,7 +120,8 @@ def parse_plugin_options(plugin: str, schema: Iterable[Option], given: Mapping[s
             continue
         prefix = key.split(".", 1)[0]
         if "." in key and prefix in prefixes and key[len(prefix) + 1:]:
-            out.setdefault(prefix, {})[key[len(prefix) + 1:]] = prefixes[prefix].parse(text, where)
+            sub = key[len(prefix) + 1:]
+            out.setdefault(prefix, {})[sub] = prefixes[prefix].parse(text, where, key=sub)
             continue
         raise InputError(f"unknown option '{where}'{_suggest(key, list(by_name) + [p + '.<name>' for p in prefixes])}")
     return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
+from racebench.limits import MAX_HALF_WIDTH_M
 from racebench.track import Track
 from racebench.options import Option
 from racebench.mincurv.defaults import (
@@ -14,8 +15,8 @@ from racebench.mincurv.defaults import (
 from racebench.mincurv.solve import MinCurvResult, min_curvature
 
 OPTIONS: tuple[Option, ...] = (
-    Option("width_m", float, None, "vehicle width the line keeps from the borders [m] (default: the vehicle's optimization_width_m)", low=0),
-    Option("margin_m", float, 0.0, "extra distance from each border [m]", low=0),
+    Option("width_m", float, None, "vehicle width the line keeps from the borders [m] (default: the vehicle's optimization_width_m)", low=0, high=2 * MAX_HALF_WIDTH_M),
+    Option("margin_m", float, 0.0, "extra distance from each border [m]", low=0, high=MAX_HALF_WIDTH_M),
     Option("weighted", bool, DEFAULT_WEIGHTED, "true: minimize ∫κ²ds (a property of the line); false: Σκ² over the grid points"),
     Option("iterations", int, DEFAULT_MAX_ITERATIONS, "IQP iteration cap", low=1),
     Option("tol_radpm", float, DEFAULT_TOL_RADPM, "stop when the largest curvature change between IQP iterations is below [rad/m]", low=0, low_open=True),

@@ -2,7 +2,8 @@
 
 Every option has a one-line description; an unknown key or a bad value raises
 :class:`~racebench.errors.InputError` naming the option. Keys ``ipopt.<name>`` are passed to
-IPOPT verbatim (numbers converted), so any IPOPT option can be tried from the CLI.
+IPOPT verbatim (numbers converted), so any IPOPT option can be tried from the CLI; the name and
+value are checked against IPOPT's own option list first (:mod:`racebench.mintime.ipopt_options`).
 """
 
 from __future__ import annotations
@@ -18,11 +19,18 @@ SEEDS = ("geometry", "full")
 SCALINGS = ("vehicle", "tum", "none")
 BUILDS = ("mapped", "sx", "mx")
 
+def _check_ipopt(name: str, value, where: str):
+    """An ``ipopt.<name>`` value checked by IPOPT's own option list (CasADi imported only then)."""
+    from racebench.mintime.ipopt_options import check_ipopt_option
+
+    return check_ipopt_option(name, value, where)
+
+
 OPTIONS: tuple[Option, ...] = (
     Option("step_m", float, None, "collocation interval along the reference line [m] (default 3.0 for full-size cars, 0.15 below 1 m wheelbase)", low=0, low_open=True),
     Option("seed", str, "geometry", "how the seed line becomes IPOPT's initial point: geometry (n, ξ only) or full (all states and controls)", choices=SEEDS),
     Option("max_iter", int, 3000, "IPOPT iteration cap (hitting it fails the run with status Maximum_Iterations_Exceeded)", low=1),
-    Option("max_time_s", float, math.inf, "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded)", low=0, low_open=True),
+    Option("max_time_s", float, math.inf, "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded; inf = none)", low=0, low_open=True, allow_inf=True),
     Option("coarse_step_m", float, 0.0, "solve first on this coarser step and warm-start the real grid from it (0 = off)", low=0),
     Option("path_points", str, "all", "where power, friction circle and load transfer are enforced: end (of each interval, as the reference) or all (also at every collocation point)", choices=("end", "all")),
     Option("build", str, "mapped", "how derivatives are built: mapped (per-interval SX derivatives mapped), sx (expand the whole NLP), mx", choices=BUILDS),
@@ -37,7 +45,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("warm_mu_init", float, 1e-3, "IPOPT mu_init of the fine solve after a coarse pass", low=0, low_open=True),
     Option("warm_bound_push", float, 1e-3, "IPOPT bound_push/bound_frac of the fine solve after a coarse pass", low=0, low_open=True),
     Option("verify", bool, True, "re-evaluate the solution's constraints on a 10× finer grid and record the violations"),
-    Option("ipopt.*", str, None, "any IPOPT option, passed through (numbers converted)"),
+    Option("ipopt.*", str, None, "any IPOPT option, passed through (numbers converted; name and value checked against IPOPT's own option list before the first run)", check=_check_ipopt),
 )
 """The solver's options (``-o mintime.<key>=<value>``), checked by the harness before any run."""
 

@@ -33,6 +33,16 @@ def test_values_and_ipopt_pass_through(tum_racecar):
     ({"seed": "magic"}, "mintime.seed='magic': must be one of geometry, full"),
     ({"verify": "maybe"}, "mintime.verify='maybe': must be true or false"),
     ({"coarse_step_m": "2", "step_m": "3"}, "mintime.coarse_step_m=2: must be larger than step_m (3)"),
+    ({"tol": "inf"}, "mintime.tol='inf': must be a finite number"),
+    ({"ipopt.foo": "bar"}, "option mintime.ipopt.foo: IPOPT has no option 'foo'"),
+    ({"ipopt.linear_solvr": "mumps"}, "IPOPT has no option 'linear_solvr' (its options: "),
+    ({"ipopt.linear_solvr": "mumps"}, "did you mean 'linear_solver'?"),
+    ({"ipopt.tol": "-1"}, "option mintime.ipopt.tol=-1: IPOPT's tol must be in (0, inf)"),
+    ({"ipopt.tol": "inf"}, "option mintime.ipopt.tol=inf: must be a finite number"),
+    ({"ipopt.acceptable_tol": "nan"}, "option mintime.ipopt.acceptable_tol=nan: must be a finite number"),
+    ({"ipopt.bound_frac": "0.7"}, "IPOPT's bound_frac must be in (0, 0.5]"),
+    ({"ipopt.max_iter": "fast"}, "mintime.ipopt.max_iter='fast': IPOPT's max_iter is a number"),
+    ({"ipopt.mu_strategy": "nope"}, "IPOPT's mu_strategy takes one of monotone, adaptive"),
 ])
 def test_bad_options_name_the_option(tum_racecar, options, words):
     with pytest.raises(InputError) as exc:
@@ -45,3 +55,17 @@ def test_every_option_has_help_and_a_default_of_its_type():
 
     for o in OPTIONS:
         assert o.help and (o.default is None or o.is_passthrough or isinstance(o.default, o.type)), o.name
+
+
+def test_ipopt_options_come_from_ipopt_itself():
+    from racebench.mintime.ipopt_options import ipopt_options
+
+    known = ipopt_options()
+    assert len(known) > 200 and known is ipopt_options()  # parsed once per process
+    assert (known["bound_frac"].low, known["bound_frac"].high, known["bound_frac"].low_open) == (0.0, 0.5, True)
+    assert known["mu_strategy"].settings == ("monotone", "adaptive") and known["output_file"].settings is None
+    assert "sb" in known  # undocumented, set by racebench itself
+
+
+def test_inf_is_accepted_where_an_option_documents_it(tum_racecar):
+    assert parse_options({"max_time_s": "inf"}, tum_racecar).max_time_s == math.inf

@@ -77,6 +77,8 @@ def test_options_change_the_limits_and_backends_agree(registry, f1):
     ({"iterations": "many"}, "mincurv.iterations='many': must be a whole number"),
     ({"backend": "osqp"}, "mincurv.backend='osqp': must be one of clarabel, cvxpy"),
     ({"margin_m": "5"}, "track ellipse: too narrow"),
+    ({"width_m": "inf"}, "mincurv.width_m='inf': must be a finite number"),
+    ({"margin_m": "1e308"}, "mincurv.margin_m='1e308': must be ≤ 1000"),
 ])
 def test_bad_options_are_one_line_input_errors(registry, f1, options, match):
     track = ellipse()
