@@ -40,8 +40,10 @@ NAME_CHARS = "letters, digits and . _ - +"
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_+\-][A-Za-z0-9._+\-]*")
 """A run name: one path component of these characters, not starting with a dot (so never ``.``
 or ``..`` or a hidden folder)."""
-MAX_F1NN_WINDOW = 2_000
-"""``bench train`` --history / --future / --target [2 m samples] (4 km; the defaults are ~100)."""
+MAX_F1NN_WINDOW = 500
+"""``bench train`` --history / --future / --target [2 m samples] (1 km; the defaults are 100 or less)."""
+MAX_F1NN_NOISE_M = 100.0
+"""``bench train --noise`` [m] (the default is 0.5 m)."""
 
 
 def check_count(value: int, limit: int, what: str, limit_name: str) -> int:

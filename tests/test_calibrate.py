@@ -92,6 +92,17 @@ def test_calibrated_toml_round_trips(f1, lines, tmp_path):
     assert "held out" in text and "mu [-]" in text and "fitted: mu" in text
 
 
+def test_the_writer_never_writes_a_vehicle_the_loader_rejects(f1, lines, tmp_path):
+    targets = _known_targets(lines, f1)
+    result = calibrate(f1, [parse_fit("mu=1.2:2.0")], targets[:1], [], race_factor=1.0, max_nfev=5)
+    broken = replace(result, vehicle=replace(result.vehicle, mass_kg=-5.0))
+    with pytest.raises(InputError, match=r"car.toml \(not written\): field 'chassis.mass_kg' must be > 0"):
+        write_calibrated(broken, tmp_path / "car.toml")
+    assert not (tmp_path / "car.toml").exists()
+    unusual = replace(result, vehicle=replace(result.vehicle, mass_kg=80_000.0, allow_outside_range=("chassis.mass_kg",)))
+    assert load_vehicle(write_calibrated(unusual, tmp_path / "truck.toml")).mass_kg == 80_000.0
+
+
 @pytest.mark.parametrize("text, message", [
     ("muu=1:2", "has no parameter 'muu'"),
     ("mu=2:1", "lower bound 2 of 'mu' must be below the upper bound 1"),
@@ -123,6 +134,9 @@ def test_race_lap_data(shared_data):
     (["--fit", "mu=1:2", "--track", "Nuerburgring"], "no race lap data"),
     (["--fit", "mu=1:2", "--target", "trace", "--track", "Monza"], "no speed trace data"),
     (["--fit", "mu=1:2", "--track", "Monza", "--hold-out", "Monza"], "also in --track"),
+    (["--fit", "mu=1:2", "--set", "mass_kg=-5"], "--set mass_kg=-5: field 'chassis.mass_kg' must be > 0 (got -5.0)"),
+    (["--fit", "mu=1:2", "--set", "mass_kg=1e9"], "field 'chassis.mass_kg' = 1e+09 is outside the plausible range"),
+    (["--fit", "mass_kg=100:1e9"], "--fit mass_kg=100:1e+09 at the upper bound: field 'chassis.mass_kg' = 1e+09"),
 ])
 def test_cli_bad_requests_are_one_line(shared_data, tmp_path, args, message):
     from racebench.harness.cli import main

@@ -3,16 +3,18 @@
 Every field of the vehicle is written (fitted ones marked), and a comment block before the
 tables records the fit: parameters with start value, bounds and result, the factor, the targets
 with real and model lap times, the held-out circuits and the cost. Comments keep the file a
-valid vehicle (the loader rejects unknown keys).
+valid vehicle (the loader rejects unknown keys); the text is validated by the loader before it is
+written, so a written file always loads.
 """
 
 from __future__ import annotations
 
+import tomllib
 from datetime import datetime, timezone
 from pathlib import Path
 
 from racebench.calibration.fit import FitResult
-from racebench.vehicle import Vehicle, _SCHEMA, _TYRE_SCHEMA
+from racebench.vehicle import OVERRIDE_KEY, Vehicle, _SCHEMA, _TYRE_SCHEMA, vehicle_from_dict
 
 
 def _q(text: str) -> str:
@@ -29,6 +31,8 @@ def vehicle_toml(vehicle: Vehicle, header: list[str] = (), fitted_keys: dict[str
     lines = [f"# {h}" if h else "#" for h in header]
     lines += [f"name = {_q(vehicle.name)}", f"description = {_q(vehicle.description)}",
               f"source = {_q(vehicle.source)}"]
+    if vehicle.allow_outside_range:
+        lines.append(f"{OVERRIDE_KEY} = [{', '.join(_q(f) for f in vehicle.allow_outside_range)}]")
     section = None
     for sec, key, attr, _ in _SCHEMA:
         if sec != section:
@@ -43,6 +47,12 @@ def vehicle_toml(vehicle: Vehicle, header: list[str] = (), fitted_keys: dict[str
             note = fitted_keys.get(f"tyres.{axle}.{key}")
             lines.append(f"{key} = {_num(getattr(tyre, key))}" + (f"  # {note}" if note else ""))
     return "\n".join(lines) + "\n"
+
+
+def check_vehicle(vehicle: Vehicle, where: str) -> Vehicle:
+    """``vehicle`` as the loader reads it back from :func:`vehicle_toml`: what is written is what
+    ``bench run`` accepts, else one InputError naming ``where`` and the field."""
+    return vehicle_from_dict(tomllib.loads(vehicle_toml(vehicle)), where=where)
 
 
 def fit_header(result: FitResult, command: str = "") -> list[str]:
@@ -88,6 +98,8 @@ def write_calibrated(result: FitResult, path: Path | str, name: str | None = Non
         for k in s.parameter.toml_keys:
             keys[k] = f"fitted: {s.name} = {x:.4g} {s.parameter.unit} in [{s.low:g}, {s.high:g}]"
     path = Path(path)
+    text = vehicle_toml(veh, fit_header(result, command) + list(notes), keys)
+    vehicle_from_dict(tomllib.loads(text), where=f"{path} (not written)")  # never a file bench run rejects
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(vehicle_toml(veh, fit_header(result, command) + list(notes), keys), encoding="utf-8")
+    path.write_text(text, encoding="utf-8")
     return path

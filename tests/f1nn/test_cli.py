@@ -45,3 +45,23 @@ def test_bench_train_needs_enough_tracks(tmp_path):
     _write(expert_track("Only", n=300), data)
     res = CliRunner().invoke(train, ["--dataset", str(data), "--out", str(tmp_path / "o")])
     assert res.exit_code != 0 and "≥ 6" in str(res.exception)
+
+
+def _bad(args, words, data=None):
+    res = CliRunner().invoke(train, [*args, *(["--dataset", str(data)] if data else [])])
+    assert res.exit_code != 0 and words in str(res.exception), (args, res.output, res.exception)
+
+
+def test_bench_train_checks_its_arguments_before_training(tmp_path):
+    _bad(["--history", "1000000"], "--history [samples]: 1,000,000 exceeds the limit of 500")
+    _bad(["--future", "600"], "--future [samples]: 600 exceeds the limit of 500")
+    _bad(["--noise", "nan"], "--noise nan: must be a finite number")
+    _bad(["--noise", "1e300"], "--noise 1e+300: must be a finite number of metres ≤ 100")
+    data = tmp_path / "dataset"
+    for i, lobes in enumerate((3, 4, 5, 6, 3, 4)):
+        _write(expert_track(f"Syn{i}", lobes=lobes, radius_m=100.0 + 15 * i, n=300), data)
+    _bad(["--fold", "99"], "--fold 99: the 6 dataset tracks make folds 0 to 1", data)
+    _bad(["--fold", "0", "--fold", "-1"], "--fold -1: the 6 dataset tracks make folds 0 to 1", data)
+    _bad(["--stride", "1000000", "--out", str(tmp_path / "out")], "--stride 1000000: longer than the shortest "
+         "dataset lap", data)
+    assert not (tmp_path / "out").exists()  # no checkpoint of an empty training set

@@ -23,7 +23,7 @@ from racebench.calibration.fit import RACE_TO_QUALIFYING, calibrate
 from racebench.calibration.params import check_specs, lookup, parse_fit, set_values
 from racebench.calibration.targets import (fastest_covering_laps, race_lap_time_s, race_target, race_tracks,
                                            testing_laps, trace_target)
-from racebench.calibration.writer import write_calibrated
+from racebench.calibration.writer import check_vehicle, write_calibrated
 from racebench.errors import InputError
 from racebench.harness.plugins import load_registry
 
@@ -49,6 +49,14 @@ def _fixed(texts: tuple[str, ...]):
             raise InputError(f"--set {text}: value of '{name.strip()}' must be a number") from None
         params.append(param)
     return params, values
+
+
+def _check_bounds(specs, vehicle) -> None:
+    """Each ``--fit`` bound gives a vehicle the loader accepts (a fit may end on a bound), checked
+    before any line is computed."""
+    for s in specs:
+        for label, x in (("lower", s.low), ("upper", s.high)):
+            check_vehicle(s.parameter.set(vehicle, x), f"--fit {s.name}={s.low:g}:{s.high:g} at the {label} bound")
 
 
 @click.command("calibrate")
@@ -80,6 +88,9 @@ def calibrate_cmd(vehicle_spec, fits, sets, tracks, held, target, factor, prior,
     check_specs(specs, vehicle)
     fixed, values = _fixed(sets)
     vehicle = set_values(vehicle, fixed, values)
+    if sets:
+        check_vehicle(vehicle, f"--set {' '.join(sets)}")
+    _check_bounds(specs, vehicle)
     held_names = _names(held)
     names = _names(tracks)
     if target == "trace":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import shutil
 from pathlib import Path
 
@@ -10,7 +11,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from racebench import hookimpl
+from racebench import hookimpl, limits
 from racebench.data import cache_dir
 from racebench.errors import InputError
 from racebench.f1nn.campaign import run_campaign
@@ -31,9 +32,36 @@ def _augment(value: str) -> tuple[str, ...]:
     return parts
 
 
+def _check_windows(history: int, future: int, target: int, noise_m: float) -> None:
+    """Window lengths within :data:`limits.MAX_F1NN_WINDOW`, T ≤ F, a finite noise (before any data is read)."""
+    for option, value in (("--history", history), ("--future", future), ("--target", target)):
+        limits.check_count(value, limits.MAX_F1NN_WINDOW, f"{option} [samples]", "MAX_F1NN_WINDOW")
+    if target > future:
+        raise InputError(f"--target {target} must be ≤ --future {future}")
+    if not math.isfinite(noise_m) or noise_m > limits.MAX_F1NN_NOISE_M:
+        raise InputError(f"--noise {noise_m}: must be a finite number of metres ≤ {limits.MAX_F1NN_NOISE_M:g} "
+                         f"(racebench.limits.MAX_F1NN_NOISE_M)")
+
+
+def _check_folds(folds: tuple[int, ...], n_folds: int, n_tracks: int) -> None:
+    """Each ``--fold`` one of the dataset's folds (never silently the all-tracks model)."""
+    bad = [f for f in folds if not 0 <= f < n_folds]
+    if bad:
+        raise InputError(f"--fold {bad[0]}: the {n_tracks} dataset tracks make folds 0 to {n_folds - 1}")
+
+
+def _check_stride(stride: int, tracks: dict) -> None:
+    """A stride no longer than the shortest lap, so that every lap gives training windows."""
+    name, samples = min(((n, t.track.n_points) for n, t in tracks.items()), key=lambda p: p[1])
+    if stride > samples:
+        raise InputError(f"--stride {stride}: longer than the shortest dataset lap ({name}, {samples} samples): "
+                         f"its laps would give no training windows")
+
+
 @click.command("train")
 @click.option("--variant", type=click.Choice(VARIANTS + ("both",)), default="both", show_default=True)
-@click.option("--history", type=click.IntRange(1), default=DEFAULTS.history, show_default=True, help="history window [2 m samples]")
+@click.option("--history", type=click.IntRange(1), default=DEFAULTS.history, show_default=True,
+              help=f"history window [2 m samples] (at most {limits.MAX_F1NN_WINDOW}, as --future and --target)")
 @click.option("--future", type=click.IntRange(1), default=DEFAULTS.future, show_default=True, help="future window [samples]")
 @click.option("--target", type=click.IntRange(1), default=DEFAULTS.target, show_default=True, help="target window T ≤ future [samples]")
 @click.option("--epochs", type=click.IntRange(1), default=DEFAULTS.epochs, show_default=True)
@@ -54,16 +82,17 @@ def train(variant, history, future, target, epochs, stride, augment, history_noi
     import torch
 
     console = Console()
-    if target > future:
-        raise InputError(f"--target {target} must be ≤ --future {future}")
+    _check_windows(history, future, target, history_noise_m)
     names = dataset_names(dataset_dir)
     if len(names) < 6:
         raise InputError(f"{dataset_dir or 'the dataset folder'}: {len(names)} dataset tracks; "
                          f"leave-3-out training needs ≥ 6 (run 'bench dataset build')")
+    _check_folds(folds, len(make_folds(names, seed=seed)), len(names))
     out = out_dir or cache_dir() / "f1nn" / "train"
     torch.set_num_threads(1)
     console.print(f"loading {len(names)} dataset tracks and their mc lines …")
     tracks = {t.name: t for t in load_expert_tracks(names, dataset_dir, F1_WIDTH_M)}
+    _check_stride(stride, tracks)
     variants = VARIANTS if variant == "both" else (variant,)
     n_models = (len(folds) if folds else len(make_folds(names, seed=seed))) + (0 if no_all_tracks else 1)
     for v in variants:
