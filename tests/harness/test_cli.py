@@ -285,6 +285,13 @@ def test_limits_of_the_run_command_are_one_line(tmp_path):
                    "grid points on 2172 m, beyond the limit of 250,000 (racebench.limits.MAX_GRID_POINTS)")
     one_error_line(bench("run", "--track", "builtin:hairpin", "--vehicle", "/dev/zero", "--out", str(tmp_path)),
                    "/dev/zero: not a regular file")
+    one_error_line(bench("run", "--init", "all", "--solver", "all", "--repeat", "1000", "--out", str(tmp_path)),
+                   "exceeds the limit of 100,000 (racebench.limits.MAX_RUNS)")
+
+
+def test_control_characters_of_an_input_are_shown_escaped_in_its_error(tmp_path):
+    one_error_line(bench("run", "--track", "\x1b[2J\x1b[31mMonza\nfake", "--out", str(tmp_path)),
+                   "unknown track '\\x1b[2J\\x1b[31mMonza\\x0afake'")
 
 
 def test_a_scheduler_address_is_checked_before_anything_starts(tmp_path):
