@@ -243,3 +243,17 @@ def test_run_finished_event_after_the_files_and_a_listeners_error_is_not_fatal(t
     assert len(listener.seen) == len(records) == 4 and all(written for _, _, written in listener.seen)
     assert {status for _, status, _ in listener.seen} == {"ok", "skipped"}
     assert any("a listener's bug" in w for w in reg.warnings)
+
+
+def test_an_ok_lap_of_inf_is_recorded_as_failed_with_the_reason(tmp_path):
+    from tests.conftest import VEHICLES
+
+    car = tmp_path / "heavy.toml"  # a plausible-range override lets the absurd mass through
+    car.write_text('allow_outside_range = ["chassis.mass_kg"]\n'
+                   + (VEHICLES / "f1.toml").read_text().replace("mass_kg = 800.0", "mass_kg = 1e308", 1))
+    reg = load_registry()
+    plan = plan_runs(reg, TrackResolver(reg), tracks="builtin:hairpin", initializers="cl", solvers="qss",
+                     vehicles=str(car))
+    (rec,) = run_plan(plan, reg, ResultStore(tmp_path / "r"), run_name="r")
+    assert rec.status == "failed" and rec.lap_time_s == float("inf")
+    assert rec.message.startswith("lap time is inf (the solver reported ok")

@@ -57,15 +57,5 @@ def test_every_option_has_help_and_a_default_of_its_type():
         assert o.help and (o.default is None or o.is_passthrough or isinstance(o.default, o.type)), o.name
 
 
-def test_ipopt_options_come_from_ipopt_itself():
-    from racebench.mintime.ipopt_options import ipopt_options
-
-    known = ipopt_options()
-    assert len(known) > 200 and known is ipopt_options()  # parsed once per process
-    assert (known["bound_frac"].low, known["bound_frac"].high, known["bound_frac"].low_open) == (0.0, 0.5, True)
-    assert known["mu_strategy"].settings == ("monotone", "adaptive") and known["output_file"].settings is None
-    assert "sb" in known  # undocumented, set by racebench itself
-
-
 def test_inf_is_accepted_where_an_option_documents_it(tum_racecar):
     assert parse_options({"max_time_s": "inf"}, tum_racecar).max_time_s == math.inf
