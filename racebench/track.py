@@ -36,6 +36,10 @@ from racebench.errors import InputError, Notice
 
 DEFAULT_STEP_M = 2.0
 MIN_RAW_POINTS = 8
+MIN_GRID_POINTS = 100
+"""A grid coarser than length / this (or than the tightest corner's radius) does not represent the
+track: ``bench run`` refuses it (``planning.check_grid``), and its borders are not checked for
+overlap (their chords cut across the corridor)."""
 FOLD_RATIO = 1.2
 """A track is rejected where its inner half-width exceeds the (smoothed) radius of curvature of
 its reference line by more than this factor (:func:`_check_width_vs_curvature`)."""
@@ -176,8 +180,13 @@ class Track:
 
     @classmethod
     def from_grid(cls, x_m, y_m, w_right_m, w_left_m, *, length_m: float, name: str,
-                  vehicle: str = "f1", source: str = "", lines=None, meta=None) -> "Track":
-        """A track whose points already lie on a constant arc-length grid of ``length_m``."""
+                  vehicle: str = "f1", source: str = "", lines=None, meta=None,
+                  check_borders: bool = True) -> "Track":
+        """A track whose points already lie on a constant arc-length grid of ``length_m``.
+
+        ``check_borders=False`` leaves out the overlap check of the borders (:func:`_check_borders_apart`),
+        for a track resampled from one already checked.
+        """
         x, y = np.asarray(x_m, float), np.asarray(y_m, float)
         n = len(x)
         s = np.arange(n) * (length_m / n)
@@ -186,7 +195,9 @@ class Track:
         w_l, w_r = np.asarray(w_left_m, float), np.asarray(w_right_m, float)
         _check_width_vs_curvature(s, kappa, w_l, w_r, float(length_m), source or name)
         crossovers = _crossovers(x, y, s, float(length_m), w_l, w_r, source or name)
-        _check_borders_apart(x, y, s, heading, float(length_m), w_l, w_r, crossovers, source or name)
+        step = float(length_m) / n
+        if check_borders and step <= min(float(length_m) / MIN_GRID_POINTS, 1.0 / max(float(np.abs(kappa).max()), 1e-9)):
+            _check_borders_apart(x, y, s, heading, float(length_m), w_l, w_r, crossovers, source or name)
         return cls(
             name=name, s_m=s, x_m=x, y_m=y, heading_rad=heading, kappa_radpm=kappa,
             w_left_m=w_l, w_right_m=w_r,
@@ -203,7 +214,7 @@ class Track:
         return Track.from_grid(
             x, y, self.interp(self.w_right_m, s), self.interp(self.w_left_m, s),
             length_m=self.length_m, name=self.name, vehicle=self.vehicle, source=self.source,
-            lines=lines, meta=self.meta,
+            lines=lines, meta=self.meta, check_borders=False,
         )
 
     # ------------------------------------------------------------------ geometry

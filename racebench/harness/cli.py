@@ -244,7 +244,7 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
     if resume and run_name is None:
         run_name = _latest_run(out_dir)
         if run_name is None:
-            raise InputError(f"--resume: {out_dir} holds no run to resume (give --out the folder above the run's)")
+            raise InputError(f"--resume: {out_dir} holds no run to resume (no <name>/runs folder in it)")
     run_name = run_name or datetime.now().strftime("run-%Y%m%d-%H%M%S")
     store = ResultStore(out_dir / run_name)
     stored = store.read_plan() if resume else None

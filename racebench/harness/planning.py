@@ -19,12 +19,10 @@ from racebench import limits
 from racebench.errors import InputError, RacebenchError
 from racebench.harness.plugins import Registry
 from racebench.options import defaults, parse_plugin_options, split_options
-from racebench.track import DEFAULT_STEP_M, Track
+from racebench.track import DEFAULT_STEP_M, MIN_GRID_POINTS, Track
 from racebench.vehicle import Vehicle
 
 AUTO_VEHICLE = "auto"
-MIN_GRID_POINTS = 100
-"""A grid coarser than length / this (or than the tightest corner's radius) is refused."""
 
 
 @dataclass(frozen=True)
