@@ -10,8 +10,10 @@ Sign conventions: the normal n(s) = (−sin θ, cos θ) points left; a lateral o
 left; ``w_left_m`` and ``w_right_m`` are positive distances to the left and right borders.
 
 Rejected as input (:class:`InputError`, naming the file or track and the row or s): a line that
-crosses itself where the two passes are close along it (a kink, a loop), and a track whose inner
-border lies clearly beyond the reference line's centre of curvature. A crossing of passes far
+crosses itself where the two passes are close along it (a kink, a loop), a track whose inner
+border lies clearly beyond the reference line's centre of curvature, a border that crosses
+itself or the other border between passes far apart along the line (overlapping corridors), and
+inputs beyond the size limits of :mod:`racebench.limits`. A crossing of passes far
 apart along the line is a grade-separated crossover (a figure-eight, Suzuka): accepted with a
 :class:`CrossoverNotice` and listed in :attr:`Track.crossovers`; the Frenet conversions keep a
 point on its own pass there (``s_guess_m``, ``path=True``).
@@ -29,10 +31,15 @@ from scipy.interpolate import CubicSpline
 from scipy.sparse.linalg import spsolve
 from scipy.spatial import cKDTree
 
+from racebench import limits
 from racebench.errors import InputError, Notice
 
 DEFAULT_STEP_M = 2.0
 MIN_RAW_POINTS = 8
+MIN_GRID_POINTS = 100
+"""A grid coarser than length / this (or than the tightest corner's radius) does not represent the
+track: ``bench run`` refuses it (``planning.check_grid``), and its borders are not checked for
+overlap (their chords cut across the corridor)."""
 FOLD_RATIO = 1.2
 """A track is rejected where its inner half-width exceeds the (smoothed) radius of curvature of
 its reference line by more than this factor (:func:`_check_width_vs_curvature`)."""
@@ -132,6 +139,9 @@ class Track:
                 f"{where}: reference line is not closed: the gap from the last point back to the "
                 f"first is {closing:.1f} m, {closing / np.median(seg[:-1]):.0f}× the median spacing"
             )
+        if seg.sum() > limits.MAX_TRACK_LENGTH_M:
+            raise InputError(f"{where}: the reference line is {seg.sum():,.0f} m long, beyond the limit of "
+                             f"{limits.MAX_TRACK_LENGTH_M:,.0f} m (racebench.limits.MAX_TRACK_LENGTH_M; coordinates are in m)")
         _check_self_intersection(x, y, where, min_separation_m=_min_separation(wr, wl))
 
         # Periodic interpolating spline through the raw points (chord-length parameter u),
@@ -153,7 +163,7 @@ class Track:
         speed = np.linalg.norm(fine(u_quad, 1), axis=1)
         arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(u_quad))])
         length = float(arc[-1])
-        n = max(int(round(length / step_m)), MIN_RAW_POINTS)
+        n = _grid_points(length, step_m, where)
         s_grid = np.arange(n) * (length / n)
         u_grid = np.interp(s_grid, arc, u_quad)
         gx, gy = fine(u_grid).T
@@ -170,8 +180,13 @@ class Track:
 
     @classmethod
     def from_grid(cls, x_m, y_m, w_right_m, w_left_m, *, length_m: float, name: str,
-                  vehicle: str = "f1", source: str = "", lines=None, meta=None) -> "Track":
-        """A track whose points already lie on a constant arc-length grid of ``length_m``."""
+                  vehicle: str = "f1", source: str = "", lines=None, meta=None,
+                  check_borders: bool = True) -> "Track":
+        """A track whose points already lie on a constant arc-length grid of ``length_m``.
+
+        ``check_borders=False`` leaves out the overlap check of the borders (:func:`_check_borders_apart`),
+        for a track resampled from one already checked.
+        """
         x, y = np.asarray(x_m, float), np.asarray(y_m, float)
         n = len(x)
         s = np.arange(n) * (length_m / n)
@@ -180,6 +195,9 @@ class Track:
         w_l, w_r = np.asarray(w_left_m, float), np.asarray(w_right_m, float)
         _check_width_vs_curvature(s, kappa, w_l, w_r, float(length_m), source or name)
         crossovers = _crossovers(x, y, s, float(length_m), w_l, w_r, source or name)
+        step = float(length_m) / n
+        if check_borders and step <= min(float(length_m) / MIN_GRID_POINTS, 1.0 / max(float(np.abs(kappa).max()), 1e-9)):
+            _check_borders_apart(x, y, s, heading, float(length_m), w_l, w_r, crossovers, source or name)
         return cls(
             name=name, s_m=s, x_m=x, y_m=y, heading_rad=heading, kappa_radpm=kappa,
             w_left_m=w_l, w_right_m=w_r,
@@ -189,14 +207,14 @@ class Track:
 
     def resampled(self, step_m: float) -> "Track":
         """The same reference line on another arc-length grid (lines are interpolated)."""
-        n = max(int(round(self.length_m / step_m)), MIN_RAW_POINTS)
+        n = _grid_points(self.length_m, step_m, self.source or self.name)
         s = np.arange(n) * (self.length_m / n)
         x, y = self.position(s)
         lines = {k: self.interp(v, s) for k, v in self.lines.items()}
         return Track.from_grid(
             x, y, self.interp(self.w_right_m, s), self.interp(self.w_left_m, s),
             length_m=self.length_m, name=self.name, vehicle=self.vehicle, source=self.source,
-            lines=lines, meta=self.meta,
+            lines=lines, meta=self.meta, check_borders=False,
         )
 
     # ------------------------------------------------------------------ geometry
@@ -414,15 +432,36 @@ def _heading_curvature(spl: CubicSpline, s) -> tuple[np.ndarray, np.ndarray]:
     return heading, kappa
 
 
+def _grid_points(length_m: float, step_m: float, where: str) -> int:
+    """Points of the grid of ``step_m`` on a line ``length_m`` long, within :data:`limits.MAX_GRID_POINTS`."""
+    n = max(int(round(min(length_m / step_m, 1e18))), MIN_RAW_POINTS)
+    if n > limits.MAX_GRID_POINTS:
+        raise InputError(f"{where}: a {step_m:g} m step gives {n:,} grid points on {length_m:.0f} m, beyond the "
+                         f"limit of {limits.MAX_GRID_POINTS:,} (racebench.limits.MAX_GRID_POINTS); use a step of at "
+                         f"least {length_m / limits.MAX_GRID_POINTS:.3g} m")
+    return n
+
+
 def _validate_raw(x, y, wr, wl, where: str) -> None:
+    """Refuse what no track can be: mismatched or too few or too many points, non-finite numbers,
+    coordinates beyond :data:`limits.MAX_COORD_M`, widths ≤ 0 or beyond :data:`limits.MAX_HALF_WIDTH_M`."""
     if not (len(x) == len(y) == len(wr) == len(wl)):
         raise InputError(f"{where}: x, y and widths have different lengths")
     if len(x) < MIN_RAW_POINTS:
         raise InputError(f"{where}: needs at least {MIN_RAW_POINTS} points (got {len(x)})")
+    limits.check_count(len(x), limits.MAX_TRACK_POINTS, f"{where}: points", "MAX_TRACK_POINTS")
     for label, arr in (("x_m", x), ("y_m", y), ("w_tr_right_m", wr), ("w_tr_left_m", wl)):
         bad = np.flatnonzero(~np.isfinite(arr))
         if len(bad):
             raise InputError(f"{where}: row {bad[0] + 1}: {label} is not a finite number ({arr[bad[0]]})")
+    for label, arr, limit, name in (("x_m", x, limits.MAX_COORD_M, "MAX_COORD_M"),
+                                    ("y_m", y, limits.MAX_COORD_M, "MAX_COORD_M"),
+                                    ("w_tr_right_m", wr, limits.MAX_HALF_WIDTH_M, "MAX_HALF_WIDTH_M"),
+                                    ("w_tr_left_m", wl, limits.MAX_HALF_WIDTH_M, "MAX_HALF_WIDTH_M")):
+        bad = np.flatnonzero(np.abs(arr) > limit)
+        if len(bad):
+            raise InputError(f"{where}: row {bad[0] + 1}: {label} = {arr[bad[0]]:g} is beyond ±{limit:g} m "
+                             f"(racebench.limits.{name})")
     for label, arr in (("w_tr_right_m", wr), ("w_tr_left_m", wl)):
         bad = np.flatnonzero(arr <= 0)
         if len(bad):
@@ -553,6 +592,53 @@ def _crossovers(x, y, s, length: float, w_left, w_right, where: str) -> tuple[Cr
                            angle_deg=float(angle[k]), radius_m=float(radius[k])) for k in range(len(i)))
 
 
+def _check_borders_apart(x, y, s, heading, length: float, w_left, w_right, crossovers, where: str) -> None:
+    """Reject a track where a border crosses itself or the other border between two passes far
+    apart along the line: their corridors overlap (two straights closer than their widths), so a
+    point there belongs to both and the solver may cut from one pass to the other.
+
+    Both borders are closed polylines on the grid; crossings of their segments are found at once
+    (KD-tree on the segment midpoints, orientation tests). Crossings of segments less than
+    :func:`_min_separation` apart along s are a border folding in a tight corner, which
+    :func:`_check_width_vs_curvature` judges; crossings inside a :class:`Crossover`'s zone are
+    the bridge of a figure-eight (grade-separated), accepted.
+    """
+    from scipy.spatial import cKDTree
+
+    n = len(s)
+    c = np.column_stack([x, y])
+    nrm = np.column_stack([-np.sin(heading), np.cos(heading)])
+    start = np.vstack([c + w_left[:, None] * nrm, c - w_right[:, None] * nrm])  # left 0..n-1, right n..2n-1
+    idx = np.arange(2 * n)
+    nxt = np.where(idx < n, (idx + 1) % n, n + (idx - n + 1) % n)
+    end = start[nxt]
+    seg = end - start
+    reach = float(np.max(np.hypot(seg[:, 0], seg[:, 1])))
+    mid = 0.5 * (start + end)
+    pairs = cKDTree(mid).query_pairs(reach * (1 + 1e-9) + 1e-9, output_type="ndarray")
+    if len(pairs) == 0:
+        return
+    i, j = pairs[:, 0], pairs[:, 1]
+    s_i, s_j = s[i % n] + 0.5 * length / n, s[j % n] + 0.5 * length / n
+    apart = _along(s_i, s_j, length)
+    far = apart >= _min_separation(w_right, w_left)
+    for cx in crossovers:  # the two passes of a bridge: their corridors cross by design
+        zone = 1.5 * cx.radius_m
+        far &= ~((np.hypot(*(mid[i] - (cx.x_m, cx.y_m)).T) < zone) & (np.hypot(*(mid[j] - (cx.x_m, cx.y_m)).T) < zone))
+    i, j, apart = i[far], j[far], apart[far]
+    a, b, p, q = start[i], end[i], start[j], end[j]
+    o1, o2, o3, o4 = _orient(a, b, p), _orient(a, b, q), _orient(p, q, a), _orient(p, q, b)
+    cross = ((o1 * o2) <= 0) & ((o3 * o4) <= 0) & ~((o1 == 0) & (o2 == 0))
+    if cross.any():
+        k = np.flatnonzero(cross)[np.argmin(np.minimum(i[cross] % n, j[cross] % n))]
+        first, second = sorted([(s[i[k] % n], "left" if i[k] < n else "right"),
+                                (s[j[k] % n], "left" if j[k] < n else "right")])
+        raise InputError(
+            f"{where}: the {first[1]} border at s = {first[0]:.1f} m crosses the {second[1]} border at "
+            f"s = {second[0]:.1f} m ({apart[k]:.0f} m apart along the line): the corridors of two passes "
+            f"overlap there (narrow the widths)")
+
+
 def _orient(a, b, c) -> np.ndarray:
     return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
 
@@ -571,13 +657,12 @@ def read_track_csv(path: Path | str, *, name: str | None = None, step_m: float =
 def read_numeric_csv(path: Path | str, n_cols: int) -> np.ndarray:
     """Rows of a comma-separated numeric file (``#`` lines are comments), with row-exact errors."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
-    rows = []
+    data = limits.read_capped(path, limits.MAX_TRACK_FILE_BYTES, "track file", "MAX_TRACK_FILE_BYTES")
     try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot be read ({exc})") from None
+        text = data.decode()
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text file (a track is a UTF-8 CSV file)") from None
+    rows = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         line = line.strip()
         if not line or line.startswith("#"):
@@ -589,6 +674,8 @@ def read_numeric_csv(path: Path | str, n_cols: int) -> np.ndarray:
             rows.append([float(p) for p in parts])
         except ValueError:
             raise InputError(f"{path}: line {lineno}: not a number: {line!r}") from None
+        if len(rows) > limits.MAX_TRACK_POINTS:
+            limits.check_count(len(rows), limits.MAX_TRACK_POINTS, f"{path}: data rows", "MAX_TRACK_POINTS")
     if not rows:
         raise InputError(f"{path}: no data rows")
     return np.asarray(rows)

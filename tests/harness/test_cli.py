@@ -11,6 +11,7 @@ from click.testing import CliRunner
 
 from racebench.harness.cli import main
 from racebench.harness.plugins import load_registry
+from tests.conftest import VEHICLES
 
 
 def bench(*args, cwd=None):
@@ -322,3 +323,63 @@ def test_verbose_shows_ipopt_iterations_and_a_resume_may_add_them(tmp_path):
     assert rows[0].run_key == rows[1].run_key and rows[0].options == rows[1].options
     resumed = bench("run", "--resume", "--out", str(tmp_path), "--name", "quiet", "-o", "mintime.progress=1")
     assert resumed.exit_code == 1 and "IPOPT iteration 1:" in resumed.output  # the failed run, retried, shown
+
+
+def one_error_line(res, words):
+    assert res.exit_code == 2 and words in res.output, res.output
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and "\x1b" not in res.output, res.output
+
+
+def test_run_names_are_one_safe_folder_and_never_leave_out(tmp_path):
+    out = tmp_path / "out"
+    for name, words in [("x" * 300, "300 characters exceed the limit of 100"), ("/" * 3000, "3000 characters"),
+                        ("../../../escaped", "a run name is one folder name"), (str(tmp_path / "abs"), "one folder"),
+                        (".", "not starting with '.'"), ("..", "not starting with '.'"),
+                        ("red\x1b[31m", "'red\\x1b[31m'")]:
+        one_error_line(bench("run", "--track", "builtin:hairpin", "--out", str(out), "--name", name), words)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # nothing written, inside --out or out of it
+
+
+def test_resume_with_nothing_to_resume_names_the_folder(tmp_path):
+    one_error_line(bench("run", "--resume", "--out", str(tmp_path)), f"--resume: {tmp_path} holds no run to resume")
+    one_error_line(bench("run", "--resume", "--out", str(tmp_path), "--name", "nothere"),
+                   f"--resume: {tmp_path / 'nothere'} holds no run to resume")
+    assert not (tmp_path / "nothere" / "runs").exists()
+
+
+def test_limits_of_the_run_command_are_one_line(tmp_path):
+    one_error_line(bench("run", "--repeat", "10000000", "--out", str(tmp_path)),
+                   "--repeat: 10,000,000 exceeds the limit of 1,000 (racebench.limits.MAX_REPEAT)")
+    one_error_line(bench("run", "--track", "builtin:hairpin", "--step", "0.0001", "--out", str(tmp_path)),
+                   "grid points on 2172 m, beyond the limit of 250,000 (racebench.limits.MAX_GRID_POINTS)")
+    one_error_line(bench("run", "--track", "builtin:hairpin", "--vehicle", "/dev/zero", "--out", str(tmp_path)),
+                   "/dev/zero: not a regular file")
+    one_error_line(bench("run", "--init", "all", "--solver", "all", "--repeat", "1000", "--out", str(tmp_path)),
+                   "exceeds the limit of 100,000 (racebench.limits.MAX_RUNS)")
+
+
+def test_control_characters_of_an_input_are_shown_escaped_in_its_error(tmp_path):
+    one_error_line(bench("run", "--track", "\x1b[2J\x1b[31mMonza\nfake", "--out", str(tmp_path)),
+                   "unknown track '\\x1b[2J\\x1b[31mMonza\\x0afake'")
+
+
+def test_a_scheduler_address_is_checked_before_anything_starts(tmp_path):
+    for address in ("garbage", "tcp://host", "tcp://host:99999", "http://host:8786", "tcp://a b:1"):
+        one_error_line(bench("run", "--executor", "dask", "--scheduler", address, "--out", str(tmp_path)),
+                       f"--scheduler {address!r}: expected tcp://HOST:PORT")
+    from racebench.harness.cli import check_scheduler_address
+
+    for address in ("tcp://10.0.0.5:8786", "localhost:8786", "tls://node-1.cluster:8786", "tcp://[::1]:8786"):
+        assert check_scheduler_address(address) == address
+
+
+def test_an_infinite_lap_is_a_failed_run_with_the_reason(tmp_path):
+    car = tmp_path / "heavy.toml"
+    text = (VEHICLES / "f1.toml").read_text()
+    car.write_text('allow_outside_range = ["chassis.mass_kg"]\n' + text.replace("mass_kg = 800.0", "mass_kg = 1e308", 1))
+    res = bench("run", "--init", "cl", "--track", "builtin:hairpin", "--vehicle", str(car),
+                "--out", str(tmp_path), "--name", "inf")
+    assert res.exit_code == 1, res.output
+    row = run_json(tmp_path, "inf").iloc[0]
+    assert row.status == "failed" and "lap time is inf" in row.message
