@@ -92,19 +92,24 @@ def test_same_seed_same_iterations(tum_track, tum_racecar):
         assert [h[key] for h in runs[0].history] == [h[key] for h in runs[1].history]
 
 
-def test_far_and_full_seeds_reach_the_same_lap_time(norisring_cl, tum_racecar):
-    """A line weaving across the track, and the centerline with every state seeded (--seed full)."""
-    track, base = norisring_cl
+def test_far_and_full_seeds_reach_the_same_lap_time(tum_track, tum_racecar):
+    """A line weaving across the track, and the centerline with every state seeded (--seed full),
+    reach the centerline's optimum. On 10 m: the same claim as on 8 m at a third of the time
+    (the full seed takes 180 iterations on 8 m, 130 on 10 m)."""
+    track = tum_track("Norisring")
     half = 0.5 * (track.w_left_m + track.w_right_m) - 0.5 * tum_racecar.optimization_width_m
     mid = 0.5 * (track.w_left_m - track.w_right_m)
     seeds = {
+        "cl": (np.zeros(track.n_points), "geometry"),
         "weave": (mid + 0.6 * half * np.sin(14 * np.pi * track.s_m / track.length_m), "geometry"),
         "cl, full seed": (np.zeros(track.n_points), "full"),
     }
+    laps = {}
     for name, (d, mode) in seeds.items():
-        result = SOLVER.solve(Raceline(track, d), tum_racecar, resolve(SOLVER, {"step_m": GRID_M, "seed": mode}))
+        result = SOLVER.solve(Raceline(track, d), tum_racecar, resolve(SOLVER, {"step_m": "10", "seed": mode}))
         assert result.status == "ok", name
-        assert result.raceline.lap_time_s == pytest.approx(base.raceline.lap_time_s, rel=0.005), name
+        laps[name] = result.raceline.lap_time_s
+    assert laps["weave"] == pytest.approx(laps["cl"], rel=0.005) and laps["cl, full seed"] == pytest.approx(laps["cl"], rel=0.005)
 
 
 def test_reference_parameter_set_matches_the_reference_lap_time(tum_track, tum_racecar):
