@@ -200,6 +200,7 @@ def test_grip_warning_names_the_bands_below_the_real_car():
     assert "20%–30% below" in message and "60–100 km/h" in message  # the 220 km/h band is not judged
 
 
+@pytest.mark.slow
 def test_trace_calibration_reports_the_real_grip_envelope(shared_data, tmp_path):
     """A trace fit on the 2026 Sakhir test prints and records the real car's |acc_y| envelope; the
     committed f1-2026 is below it at low speed, and a recalibrated car's description is not doubled."""

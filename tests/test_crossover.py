@@ -84,6 +84,7 @@ def test_mincurv_and_qss_across_the_crossover(eight, f1):
     assert np.abs(eight.offsets_of_line(line.x_m, line.y_m) - res.d_m).max() < 1e-3
 
 
+@pytest.mark.slow
 def test_mintime_across_the_crossover(f1):
     from racebench.mintime.config import parse_options
     from racebench.mintime.solve import solve_mintime

@@ -35,6 +35,7 @@ def synthetic_build(syn, sweepers, tmp_path_factory):
     return build_track(session, sweepers, BuildOptions()), folder
 
 
+@pytest.mark.slow
 def test_transform_and_line_come_back(syn, sweepers, synthetic_build):
     build, _ = synthetic_build
     tf = build.result.registration.transform
@@ -46,6 +47,7 @@ def test_transform_and_line_come_back(syn, sweepers, synthetic_build):
     assert rmse < 0.3
 
 
+@pytest.mark.slow
 def test_bad_laps_are_rejected_with_the_file_named(synthetic_build):
     build, folder = synthetic_build
     rej = build.selection.rejected
@@ -57,6 +59,7 @@ def test_bad_laps_are_rejected_with_the_file_named(synthetic_build):
     assert "RMS from the median" in rej[18] or "registration residual" in rej[18]
 
 
+@pytest.mark.slow
 def test_dataset_files_serve_the_line(syn, sweepers, synthetic_build, tmp_path):
     build, _ = synthetic_build
     columns, meta, laps = dataset_payload(build, BuildOptions())
@@ -74,6 +77,7 @@ def test_dataset_files_serve_the_line(syn, sweepers, synthetic_build, tmp_path):
     assert np.sqrt(np.mean((d5 - d_true) ** 2)) < 0.3
 
 
+@pytest.mark.slow
 def test_telemetry_of_another_circuit_is_refused(synthetic_build, chicane):
     _, folder = synthetic_build
     session = F1RaceLaps().session("Synthetic", str(folder.parent))
@@ -98,6 +102,7 @@ def testing_build(testing_session):
     return build_track(session, track, BuildOptions())
 
 
+@pytest.mark.slow
 def test_real_testing_session_builds(testing_build):
     """2026 Sakhir testing, VER: the 9-lap HARD run (laps 87-95) is chosen and the laps
     register with a small residual."""
@@ -115,6 +120,7 @@ def test_real_testing_session_builds(testing_build):
     assert 2.0 < q["rmse_cl_m"] < 4.5
 
 
+@pytest.mark.slow
 def test_two_drivers_two_seasons_agree(syn, testing_session, testing_build):
     """VER in 2026 testing and PIA in the 2025 race drive Sakhir within a few decimetres."""
     if not syn.has_data("telemetry/f1-2025-race/Sakhir"):

@@ -19,6 +19,7 @@ def built(syn, tmp_path_factory):
     return result, out
 
 
+@pytest.mark.slow
 def test_build_writes_files_and_prints_the_quality_table(built):
     result, out = built
     assert result.exit_code == 0, result.output

@@ -67,6 +67,7 @@ def test_outlier_lap_has_the_largest_residual(fitted):
     assert max(cl.lap_residual_m, key=cl.lap_residual_m.get) == 99
 
 
+@pytest.mark.slow
 def test_another_circuit_gives_a_large_residual(syn, sweepers, chicane):
     """Sweepers telemetry on the chicane track: nothing fits, the residual says so."""
     pts = _points(syn, sweepers, 3, seed=5, outlier=False)

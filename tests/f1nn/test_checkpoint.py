@@ -17,6 +17,7 @@ def _one_line(exc) -> str:
     return msg
 
 
+@pytest.mark.slow
 def test_corrupt_file_is_one_line_naming_it(tmp_path, tiny_checkpoints):
     bad = tmp_path / "broken.pt"
     bad.write_bytes((tiny_checkpoints / "study-all.pt").read_bytes()[:500])
@@ -30,6 +31,7 @@ def test_corrupt_file_is_one_line_naming_it(tmp_path, tiny_checkpoints):
     assert str(junk) in _one_line(exc)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("change", ["windows", "variant", "scales", "weights", "missing", "format"])
 def test_mismatched_metadata_is_one_line_naming_the_file(tmp_path, tiny_checkpoints, change):
     blob = torch.load(tiny_checkpoints / "study-all.pt", weights_only=True)
@@ -53,11 +55,13 @@ def test_mismatched_metadata_is_one_line_naming_the_file(tmp_path, tiny_checkpoi
     assert str(path) in _one_line(exc)
 
 
+@pytest.mark.slow
 def test_variant_asked_must_match(tiny_checkpoints):
     with pytest.raises(InputError, match="study-all.pt"):
         load_checkpoint(tiny_checkpoints / "study-all.pt", "residual")
 
 
+@pytest.mark.slow
 def test_held_out_rule_cannot_be_bypassed(tiny_checkpoints, tiny_tracks):
     gamma = tiny_tracks["Gamma"].track  # named tum:Gamma; 'all' trained on it, fold 0 held it out
     auto = choose(gamma, "study", directory=tiny_checkpoints)
@@ -75,6 +79,7 @@ def test_held_out_rule_cannot_be_bypassed(tiny_checkpoints, tiny_tracks):
         predict_line(tiny_tracks["Alpha"].track, 2.5, "study", str(tiny_checkpoints / "study-fold0.pt"))
 
 
+@pytest.mark.slow
 def test_missing_fold_is_a_clear_error(tmp_path, tiny_checkpoints, tiny_tracks):
     shutil.copy(tiny_checkpoints / "study-all.pt", tmp_path / "study-all.pt")
     with pytest.raises(InputError, match="no 'study' fold checkpoint holds out Gamma"):

@@ -13,6 +13,7 @@ from racebench.plugins.initializers.f1nn import F1nnInitializer
 from .helpers import wavy_track
 
 
+@pytest.mark.slow
 def test_library_does_not_import_harness_or_plugins():
     code = ("import sys, racebench.f1nn, racebench.f1nn.campaign; "
             "bad = sorted(m for m in sys.modules if m.startswith(('racebench.harness', 'racebench.plugins'))); "
@@ -21,6 +22,7 @@ def test_library_does_not_import_harness_or_plugins():
     assert out.returncode == 0, out.stdout + out.stderr
 
 
+@pytest.mark.slow
 def test_plugin_generates_and_describes(monkeypatch, tiny_checkpoints, tiny_tracks, f1):
     monkeypatch.setattr(select, "CHECKPOINT_DIR", tiny_checkpoints)
     init = F1nnInitializer()

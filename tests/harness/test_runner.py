@@ -163,6 +163,7 @@ def test_damaged_row_file_is_ignored_not_fatal(setup, tmp_path):
     assert json.loads(store.run_path(rec.run_key).read_text())["lap_time_s"] == rec.lap_time_s
 
 
+@pytest.mark.slow
 def test_same_key_same_numbers_alone_after_others_and_in_reverse_order(tmp_path):
     """Bit-identical rows and lines whatever ran before in the process, in any batch order."""
     from dataclasses import replace

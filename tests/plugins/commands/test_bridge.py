@@ -28,6 +28,7 @@ def test_plugin_module_offers_both_commands():
     assert {c.name for c in racebench_commands()} == {"stream", "drive"}
 
 
+@pytest.mark.slow
 def test_walkthrough_from_a_fresh_folder(tmp_path, monkeypatch):
     """docs/bridge.md's walkthrough, smaller: bench run writes the run, bench stream (its own
     process) publishes its fastest line, bench drive drives it at 0.8 of the planned speeds."""

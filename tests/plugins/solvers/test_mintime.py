@@ -56,6 +56,7 @@ def norisring_cl(tum_track, tum_racecar):
     return track, SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": GRID_M}))
 
 
+@pytest.mark.slow
 def test_solution_holds_on_a_finer_grid_and_its_lap_time_is_consistent(norisring_cl, tmp_path):
     _track, result = norisring_cl
     assert result.status == "ok" and result.solver_status == "Solve_Succeeded"
@@ -81,6 +82,7 @@ def test_solution_holds_on_a_finer_grid_and_its_lap_time_is_consistent(norisring
     assert np.allclose(rows[:-1, 5], line.v_mps, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_same_seed_same_iterations(tum_track, tum_racecar):
     """Bit-identical iterates, 30 of them on a real circuit (a full solve adds time, not proof)."""
     track = tum_track("Norisring")
@@ -92,6 +94,7 @@ def test_same_seed_same_iterations(tum_track, tum_racecar):
         assert [h[key] for h in runs[0].history] == [h[key] for h in runs[1].history]
 
 
+@pytest.mark.slow
 def test_far_and_full_seeds_reach_the_same_lap_time(tum_track, tum_racecar):
     """A line weaving across the track, and the centerline with every state seeded (--seed full),
     reach the centerline's optimum. On 10 m: the same claim as on 8 m at a third of the time
@@ -112,6 +115,7 @@ def test_far_and_full_seeds_reach_the_same_lap_time(tum_track, tum_racecar):
     assert laps["weave"] == pytest.approx(laps["cl"], rel=0.005) and laps["cl, full seed"] == pytest.approx(laps["cl"], rel=0.005)
 
 
+@pytest.mark.slow
 def test_reference_parameter_set_matches_the_reference_lap_time(tum_track, tum_racecar):
     """Test-sized: the reference's formulation (path constraints at interval ends) on a 9 m grid
     instead of 3 m; benchmarks/mintime_reference.py runs the full 3 m comparison. The coarse
@@ -149,6 +153,7 @@ def test_caps_are_recorded_as_such(tum_racecar, option, status, words):
     assert result.history and result.metrics["last_iterate_lap_time_s"] > 0
 
 
+@pytest.mark.slow
 def test_coarse_to_fine_reaches_the_direct_solution(norisring_cl, tum_racecar):
     track, direct = norisring_cl
     result = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": GRID_M, "coarse_step_m": "16"}))
@@ -158,6 +163,7 @@ def test_coarse_to_fine_reaches_the_direct_solution(norisring_cl, tum_racecar):
     assert result.raceline.lap_time_s == pytest.approx(direct.raceline.lap_time_s, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_f1_and_roboracer_run(tum_track, tum_racecar, f1, roboracer, norisring_cl):
     from racebench.plugins.tracks.builtin import BuiltinTracks
 
@@ -178,6 +184,7 @@ def test_bad_options_raise_input_errors(tum_racecar):
         SOLVER.solve(centerline(circle(30.0, 5.0, 5.0)), tum_racecar, resolve(SOLVER, {"steps": "3"}))
 
 
+@pytest.mark.slow
 def test_cl_mc_and_expert_seeds_reach_the_same_lap_time(tum_racecar, tmp_path, monkeypatch):
     """The study's three seeds on a real circuit, each through its own plugin: cl, mc, and gt
     (the expert line built from the 2025 race telemetry, written as a dataset file and served

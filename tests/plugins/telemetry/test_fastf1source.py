@@ -84,6 +84,7 @@ def test_location_and_missing_fastf1():
             FastF1Laps().session("Sakhir", "2025")
 
 
+@pytest.mark.slow
 def test_a_fastf1_session_builds(syn_track_points):
     track, pos_for = syn_track_points
     ses = session_from_fastf1("Sweepers", _laps_frame(), _weather(), pos_for, season=2030, event="Test GP",
