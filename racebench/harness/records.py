@@ -109,6 +109,40 @@ class RunRecord:
         return cls(machine=machine, **kwargs)
 
 
+ROW_TYPES = {f.name: frozenset(t.strip() for t in str(f.type).split("|")) for f in fields(RunRecord)
+             if f.name not in (*PREFIXES, "machine", "resumed")}
+"""The type names a stored row's own columns may hold (``{"float", "None"}`` for ``lap_time_s``), from
+the annotations of :class:`RunRecord`; ``status`` must be one of :class:`Status`."""
+_PYTHON_TYPES = {"str": (str,), "int": (int,), "float": (int, float), "bool": (bool,), "None": (type(None),),
+                 "Status": (str,)}
+_WORDS = {"str": "a text", "int": "an integer", "float": "a number", "bool": "true or false", "Status": "a text"}
+
+
+def row_problem(row) -> str | None:
+    """What is wrong with a row read back from a results folder, or None.
+
+    A row is input like any other: a known column must hold its declared type (a number for
+    ``lap_time_s``, an integer for ``iterations``, a text for ``line_file``; ``True`` is no number)
+    and ``status`` one of ok|failed|skipped. Unknown columns (machine facts, ``time_*_s``, ...) are
+    left as they are."""
+    if not isinstance(row, dict):
+        return f"a row must be a JSON object (got {type(row).__name__})"
+    if not isinstance(row.get("run_key"), str) or not row["run_key"]:
+        return "field 'run_key' must be a non-empty text"
+    for name, allowed in ROW_TYPES.items():
+        if name not in row:
+            continue
+        value = row[name]
+        types = tuple(t for a in allowed for t in _PYTHON_TYPES.get(a, (object,)))
+        if not isinstance(value, types) or (isinstance(value, bool) and "bool" not in allowed):
+            kind = next(_WORDS[a] for a in sorted(allowed) if a != "None")
+            want = kind + (" or null" if "None" in allowed else "")
+            return f"field '{name}' must be {want} (got {json.dumps(value, default=str)[:60]})"
+    if "status" in row and row["status"] not in {s.value for s in Status}:
+        return f"field 'status' must be one of {', '.join(s.value for s in Status)} (got {row['status']!r})"
+    return None
+
+
 def _plain(value):
     """numpy scalars and enums as plain JSON values."""
     if isinstance(value, Enum):

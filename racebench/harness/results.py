@@ -35,9 +35,9 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from racebench.errors import RacebenchError
+from racebench.errors import InputError, RacebenchError
 from racebench.export import trajectory_text
-from racebench.harness.records import RunRecord, Status
+from racebench.harness.records import RunRecord, Status, row_problem
 from racebench.raceline import Raceline
 
 
@@ -97,13 +97,41 @@ class ResultStore:
         return self.root / "runs" / f"{key}.json"
 
     def rows(self) -> list[dict]:
+        """The stored rows, each checked (:func:`~racebench.harness.records.row_problem`).
+
+        A file that is no JSON is skipped (a foreign or damaged file: never fatal, never
+        overwritten); a row with a wrong type in a known column is refused with one error naming
+        the file and the field, since a report or a resume built on it would be wrong."""
         out = []
         for p in sorted((self.root / "runs").glob("*.json")):
             try:
-                out.append(json.loads(p.read_text()))
-            except (OSError, json.JSONDecodeError):
-                continue  # a foreign or damaged file: never fatal, never overwritten
+                row = json.loads(p.read_text())
+            except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+                continue
+            problem = row_problem(row)
+            if problem:
+                raise InputError(f"{p}: {problem}; fix or delete the file")
+            out.append(row)
         return out
+
+    def row_path(self, row, field: str) -> Path:
+        """The file a row names in ``field`` (``line_file``, ``seed_file``, ``history_file``), inside
+        the run folder.
+
+        Paths read from results are input: an absolute path, one with ``..`` or a link that leads
+        out of the folder is refused, as is a file that is not there, with one error naming the
+        field and the row."""
+        value = row.get(field)
+        where = f"{self.run_path(str(row.get('run_key')))}: field '{field}'"
+        if not isinstance(value, str) or not value:
+            raise InputError(f"{where} must name a file in the run folder (got {value!r})")
+        root = self.root.resolve()
+        path = (root / value).resolve()
+        if Path(value).is_absolute() or not path.is_relative_to(root):
+            raise InputError(f"{where} = {value!r} leaves the run folder {self.root} (only files inside it are read)")
+        if not path.is_file():
+            raise InputError(f"{where} = {value!r}: no such file in {self.root}")
+        return path
 
     def record(self, key: str) -> RunRecord | None:
         """The stored record of one run, or None."""
@@ -149,17 +177,19 @@ class ResultStore:
 
     @contextlib.contextmanager
     def lock(self):
-        """Hold the folder for one ``bench run``; a second one is refused with one line."""
+        """Hold the folder for one ``bench run``; a second one is refused with one line.
+
+        The lock is an ``flock`` on ``.run.lock`` (released by the kernel when the process dies),
+        which holds the holder's pid for the refusal message. The file is removed on release,
+        *before* the flock is let go: a process that opened it meanwhile then gets a lock on a
+        file no longer in the folder, sees that (:func:`_lock_file`) and locks the path anew, so
+        two writers never hold the folder at once."""
         self.root.mkdir(parents=True, exist_ok=True)
         path = self.root / ".run.lock"
-        fh = open(path, "a+")
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            fh.seek(0)
-            holder = fh.read().strip() or "another process"
-            fh.close()
-            raise RacebenchError(f"{self.root} is in use by another bench run ({holder}); wait for it or use another --name") from None
+        fh = _lock_file(path)
+        if fh is None:
+            raise RacebenchError(f"{self.root} is in use by another bench run ({_holder(path)}); "
+                                 f"wait for it or use another --name")
         try:
             fh.seek(0)
             fh.truncate()
@@ -167,6 +197,7 @@ class ResultStore:
             fh.flush()
             yield self
         finally:
+            path.unlink(missing_ok=True)
             fcntl.flock(fh, fcntl.LOCK_UN)
             fh.close()
 
@@ -207,6 +238,36 @@ class ResultStore:
 
     def line(self, key: str) -> pd.DataFrame:
         return pd.read_parquet(self.root / "lines" / f"{key}.parquet")
+
+
+def _lock_file(path: Path):
+    """An open file holding an exclusive ``flock`` on ``path``, or None where another process holds it.
+
+    A lock taken on a file that its holder removed meanwhile (the inode at ``path`` is gone or
+    another) protects nothing: then the path is opened and locked again."""
+    while True:
+        fh = open(path, "a+")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.close()
+            return None
+        try:
+            current = os.stat(path)
+        except FileNotFoundError:
+            current = None
+        mine = os.fstat(fh.fileno())
+        if current is not None and (current.st_ino, current.st_dev) == (mine.st_ino, mine.st_dev):
+            return fh
+        fh.close()
+
+
+def _holder(path: Path) -> str:
+    """Who holds a run lock, from its file (its holder may be removing it)."""
+    try:
+        return path.read_text().strip() or "another process"
+    except OSError:
+        return "another process"
 
 
 def _line_frame(line: Raceline) -> pa.Table:

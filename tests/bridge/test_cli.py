@@ -1,5 +1,6 @@
 """bench stream in one process, bench drive in another, as a user runs them; picking a run's line."""
 
+import json
 import subprocess
 import sys
 
@@ -83,3 +84,15 @@ def test_compute_line_passes_typed_options():
 def test_stream_errors_are_one_line():
     res = CliRunner().invoke(stream, ["--run-key", "x"])
     assert res.exit_code != 0 and "--run-key needs --from-run" in str(res.exception)
+
+
+def test_a_line_from_a_run_is_read_only_inside_the_run_folder(run_folder, tmp_path):
+    """A row's line_file is input: one that leads out of the folder is refused, naming field and row."""
+    from racebench.errors import InputError
+
+    (tmp_path / "outside.parquet").write_bytes((run_folder / "lines" / "bbb.parquet").read_bytes())
+    path = run_folder / "runs" / "bbb.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), "line_file": "../outside.parquet"}))
+    with pytest.raises(InputError) as err:
+        line_from_run(load_registry(), run_folder, run_key="bbb")
+    assert str(err.value).startswith(f"{path}: field 'line_file' = '../outside.parquet' leaves the run folder")

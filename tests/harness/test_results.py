@@ -1,11 +1,14 @@
-"""Result files: atomic writes, the race-trajectory CSV layout."""
+"""Result files: atomic writes, the race-trajectory CSV layout, the run lock, rows read back safely."""
+
+import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from racebench.export import read_trajectory_csv
-from racebench.errors import RacebenchError
+from racebench.errors import InputError, RacebenchError
 from racebench.harness.records import RunRecord, Status
 from racebench.harness.results import ResultStore, atomic_write_bytes
 from racebench.qss import solve_qss
@@ -80,3 +83,103 @@ def test_two_writers_on_one_folder(tmp_path):
     for t in threads:
         t.join()
     assert len(pd.read_parquet(a.table_path)) == 20
+
+
+def test_the_lock_file_goes_with_the_lock_and_a_second_writer_is_still_refused(tmp_path):
+    """``bench run`` leaves no .run.lock behind; while another process holds the folder, a second
+    ``bench run`` is refused with its pid, and once it lets go the folder is free again."""
+    import subprocess
+    import sys
+
+    from click.testing import CliRunner
+
+    from racebench.harness.cli import main
+
+    args = ["run", "--init", "cl", "--track", "builtin:roboracer-l", "--solver", "qss", "--out", str(tmp_path)]
+    res = CliRunner().invoke(main, [*args, "--name", "done"], catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "done" / "runs").is_dir() and not (tmp_path / "done" / ".run.lock").exists()
+
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from racebench.harness.results import ResultStore\n"
+         f"with ResultStore({str(tmp_path / 'busy')!r}).lock():\n print('held', flush=True); sys.stdin.read()"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        res = CliRunner().invoke(main, [*args, "--name", "busy"])
+        assert res.exit_code == 2 and f"in use by another bench run (pid {holder.pid})" in res.output
+        assert not (tmp_path / "busy" / "runs").exists()
+    finally:
+        holder.communicate("", timeout=30)
+    assert holder.returncode == 0 and not (tmp_path / "busy" / ".run.lock").exists()
+    with ResultStore(tmp_path / "busy").lock():
+        assert (tmp_path / "busy" / ".run.lock").read_text() == f"pid {__import__('os').getpid()}"
+
+
+def test_a_lock_won_on_a_removed_lock_file_holds_nothing(tmp_path):
+    """A waiter that opened .run.lock just before its holder removed it gets an flock on a file that
+    is no longer in the folder: that lock must neither count as holding the folder nor block it."""
+    import fcntl
+
+    store = ResultStore(tmp_path)
+    with store.lock():
+        stale = open(tmp_path / ".run.lock", "a+")  # opened while held ...
+    fcntl.flock(stale, fcntl.LOCK_EX | fcntl.LOCK_NB)  # ... and won after the release: the inode is gone
+    try:
+        with store.lock():  # the path is locked anew, and that lock excludes others as before
+            with pytest.raises(RacebenchError, match="in use by another bench run"):
+                with ResultStore(tmp_path).lock():
+                    pass
+    finally:
+        stale.close()
+
+
+def write_row(store: ResultStore, key: str, **fields) -> Path:
+    row = {**record(key).to_row(), **fields}
+    path = store.run_path(key)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(row))
+    return path
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("lap_time_s", "fast", "field 'lap_time_s' must be a number or null (got \"fast\")"),
+    ("iterations", [1, 2], "field 'iterations' must be an integer or null (got [1, 2])"),
+    ("iterations", True, "field 'iterations' must be an integer or null (got true)"),
+    ("status", "great", "field 'status' must be one of ok, failed, skipped (got 'great')"),
+    ("line_file", 3, "field 'line_file' must be a text or null (got 3)"),
+])
+def test_a_row_of_the_wrong_type_is_refused_naming_its_file_and_field(tmp_path, field, value, message):
+    store = ResultStore(tmp_path)
+    write_row(store, "good", iterations=12, lap_time_s=80)  # an integer is a number
+    path = write_row(store, "bad", **{field: value})
+    with pytest.raises(InputError) as err:
+        store.rows()
+    assert str(err.value) == f"{path}: {message}; fix or delete the file"
+
+
+def test_a_file_that_is_no_json_is_skipped(tmp_path):
+    store = ResultStore(tmp_path)
+    write_row(store, "good")
+    (tmp_path / "runs" / "notes.json").write_text("not json")
+    assert [r["run_key"] for r in store.rows()] == ["good"]
+
+
+def test_row_paths_stay_inside_the_run_folder(tmp_path):
+    run = tmp_path / "run"
+    store = ResultStore(run)
+    (run / "lines").mkdir(parents=True)
+    (run / "lines" / "k.parquet").write_bytes(b"x")
+    (tmp_path / "outside.parquet").write_bytes(b"x")
+    (run / "lines" / "link.parquet").symlink_to(tmp_path / "outside.parquet")
+    assert store.row_path({"run_key": "k", "line_file": "lines/k.parquet"}, "line_file") == (run / "lines" / "k.parquet").resolve()
+    where = f"{run / 'runs' / 'k.json'}: field 'line_file'"
+    for value in (str(tmp_path / "outside.parquet"), "../outside.parquet", "lines/../../outside.parquet",
+                  "lines/link.parquet"):
+        with pytest.raises(InputError) as err:
+            store.row_path({"run_key": "k", "line_file": value}, "line_file")
+        assert str(err.value) == f"{where} = {value!r} leaves the run folder {run} (only files inside it are read)"
+    with pytest.raises(InputError, match=r"field 'line_file' = 'lines/gone.parquet': no such file in"):
+        store.row_path({"run_key": "k", "line_file": "lines/gone.parquet"}, "line_file")
+    with pytest.raises(InputError, match=r"field 'seed_file' must name a file in the run folder \(got None\)"):
+        store.row_path({"run_key": "k"}, "seed_file")

@@ -97,7 +97,9 @@ def line_from_run(registry, run_dir: Path, **filters) -> LineMessage:
         raise InputError(f"--from-run {run_dir}: no runs recorded there")
     row = pick_row(rows, **filters)
     track = TrackResolver(registry).load(row["track"], float(row.get("step_requested_m") or row.get("step_m") or 2.0))
-    frame = store.line(row["run_key"])
+    import pandas as pd
+
+    frame = pd.read_parquet(store.row_path(row, "line_file"))  # a path read from results stays inside the folder
     line = raceline_from_columns(track, {c: frame[c].to_numpy() for c in frame.columns}, row.get("lap_time_s"))
     return message_from_raceline(line, LineMeta(track=row["track"], vehicle=row["vehicle"],
                                                 initializer=row["initializer"], solver=row["solver"],
