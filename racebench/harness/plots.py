@@ -166,13 +166,18 @@ def plot_lines_speed(panels: dict[str, dict], path: Path | str, title: str = "",
     """One panel per seed: its seed line (dashed) and the optimum it led to, coloured by speed.
 
     ``panels``: ``{label: {"seed": (x, y) or None, "line": (x, y), "v_mps": v}}``; ``borders``: the
-    track's (left, right) border points, drawn where given. The colour scale is shared."""
+    track's (left, right) border points, drawn where given. The colour scale is shared.
+
+    Laid out by hand (fixed margins, the colour bar in its own column): matplotlib's constrained
+    layout measured every tick label again and took half of the figure's time."""
     from matplotlib.collections import LineCollection
 
     n = len(panels)
     cols = min(n, 2)
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 5.0 * rows), squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 5.0 * rows), squeeze=False)
+    fig.subplots_adjust(left=0.07, right=0.86, bottom=0.65 / (5.0 * rows), top=1 - 0.9 / (5.0 * rows),
+                        wspace=0.25, hspace=0.3)
     speeds = [np.asarray(p["v_mps"], float) * 3.6 for p in panels.values() if p.get("v_mps") is not None]
     lo = min(float(v.min()) for v in speeds) if speeds else 0.0
     hi = max(float(v.max()) for v in speeds) if speeds else 1.0
@@ -204,6 +209,6 @@ def plot_lines_speed(panels: dict[str, dict], path: Path | str, title: str = "",
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     if mappable is not None:
-        fig.colorbar(mappable, ax=axes.ravel().tolist(), shrink=0.8, label="v [km/h]")
+        fig.colorbar(mappable, cax=fig.add_axes((0.89, 0.15, 0.018, 0.7)), label="v [km/h]")
     fig.suptitle(title)
     return save_figure(fig, path, dpi=80, tight=False)

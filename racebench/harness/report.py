@@ -9,12 +9,14 @@ are in :mod:`racebench.harness.stats`; this module formats them. The same files 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import pandas as pd
 
+from racebench.errors import Notice
 from racebench.harness import stats
 from racebench.harness.results import ResultStore, atomic_write_bytes
 
@@ -30,7 +32,9 @@ STUDY_TABLE_II = {
            "lap_time_s": (85.2, None)},
 }
 """The study's published Table II (theirs: their machine, their solver set-up); lap times are
-"about 85.2 s" for every seed."""
+"about 85.2 s" for every seed. Shown only beside rows of :data:`STUDY_SOLVER`."""
+STUDY_SOLVER = "mintime"
+"""The solver the study's Table II measured (IPOPT on the minimum-time problem)."""
 STUDY_TABLE_I = {"cl": ((3.07, 0.61), (2.57, 0.55)), "mc": ((3.12, 0.72), (2.57, 0.61)),
                  "f1nn": ((3.02, 0.69), (2.45, 0.63))}
 """The study's published Table I: (RMSE, MAE) [m] of the seed lines against the expert line, mean ± std."""
@@ -69,9 +73,16 @@ class Report:
     errors: pd.DataFrame
     table1: pd.DataFrame
     warnings: list[str] = field(default_factory=list)
+    table1_note: str = ""
+    """Why Table I is empty ('' where it has rows)."""
     plots: list[Path] = field(default_factory=list)
     markdown: str = ""
     latex: str = ""
+
+    @property
+    def with_study(self) -> bool:
+        """The study's Table II is shown only where this run has rows of its solver."""
+        return STUDY_SOLVER in set(self.frame.solver)
 
     @property
     def references(self) -> tuple[str, ...]:
@@ -158,7 +169,7 @@ def build_report(run_dir: Path | str, out: Path | str | None = None, baseline: s
     errors = seed_errors(store, frame, loader)
     table1 = stats.table_i(errors)
     rep = Report(run_dir=run_dir, out=out, baseline=baseline, frame=frame, table2=table2, errors=errors,
-                 table1=table1, warnings=warns)
+                 table1=table1, warnings=warns, table1_note=table1_note(frame, errors))
     if plots:
         rep.plots = write_plots(store, frame, table2, out / "plots", loader)
     rep.markdown = markdown(rep)
@@ -189,7 +200,9 @@ def _default_loader():
                 from racebench.harness.cli import registry
                 from racebench.harness.planning import TrackResolver
 
-                cache[key] = TrackResolver(registry()).load(track, float(step_m))
+                with warnings.catch_warnings():  # the run told its notices (a figure-eight's crossover)
+                    warnings.simplefilter("ignore", Notice)
+                    cache[key] = TrackResolver(registry()).load(track, float(step_m))
             except Exception:  # noqa: BLE001 - a track that cannot be loaded is drawn without borders
                 cache[key] = None
         return cache[key]
@@ -212,7 +225,7 @@ def seed_errors(store: ResultStore, frame: pd.DataFrame, loader: Callable | None
         expert, source = None, ""
         gt = block[block.initializer == "gt"]
         if len(gt):
-            expert, source = pd.read_parquet(store.root / gt.seed_file.iloc[0]), "gt run"
+            expert, source = pd.read_parquet(store.row_path(gt.iloc[0], "seed_file")), "gt run"
         elif loader is not None:
             track_obj = loader(track, block.grid_m.iloc[0])
             d = getattr(track_obj, "lines", {}).get("gt") if track_obj is not None else None
@@ -224,12 +237,26 @@ def seed_errors(store: ResultStore, frame: pd.DataFrame, loader: Callable | None
             if init == "gt":
                 continue
             r = runs.iloc[0]
-            seed = pd.read_parquet(store.root / r.seed_file)
+            seed = pd.read_parquet(store.row_path(r, "seed_file"))
             rmse, mae = stats.line_error(seed.d_m, expert.d_m, seed.s_m, expert.s_m)
             rows.append({"track": track, "vehicle": vehicle, "step_m": step, "initializer": init, "rmse_m": rmse,
                          "mae_m": mae, "expert": source,
                          **{c: _text(r.get(c)) for c in HELD_OUT_COLUMNS}})
     return pd.DataFrame(rows, columns=cols)
+
+
+def table1_note(frame: pd.DataFrame, errors: pd.DataFrame) -> str:
+    """Why Table I has no rows, in one sentence ('' where it has some)."""
+    if len(errors):
+        return ""
+    seeded = frame[frame.seed_file.notna()] if "seed_file" in frame else frame.iloc[:0]
+    if seeded.empty:
+        return "Table I is empty: no run of this folder stored a seed line."
+    if set(seeded.initializer) <= {"gt"}:
+        return "Table I is empty: the only seed lines are the expert's own (gt), so there is nothing to score."
+    return ("Table I is empty: no track of this run has an expert line to score the seed lines against "
+            "(neither a gt run nor the track's own gt line; the expert lines come from Formula 1 telemetry "
+            "of real circuits, so generated tracks such as builtin:* have none).")
 
 
 def _text(value) -> str:
@@ -279,6 +306,8 @@ def table2_rows(rep: Report) -> list[dict]:
     base = rep.baseline
     one_mode = rep.table2.seed_mode.nunique() <= 1
     for _, r in _ordered(rep.table2).iterrows():
+        if not r.planned:  # skipped on every track: said under the table (skipped_note)
+            continue
         cells = {"solver": r.solver, "vehicle": r.vehicle, "grid [m]": _num(r.grid_m, "g"), "setting": _setting(r),
                  "seed mode": _mode(r), "init": _name(r.initializer),
                  "success": f"{r.ok}/{r.planned}" + (f" ({100 * r.success_rate:.0f} %)" if r.planned else "")}
@@ -296,7 +325,26 @@ def table2_rows(rep: Report) -> list[dict]:
             cells[f"Δ{short} vs {_name(base)} geometry"] = _pct(r.get(f"rel_{m}_vs_{base}_geometry"), digits)
             cells[f"Δ{short} vs {_name(base)} same mode"] = _pct(r.get(f"rel_{m}_vs_{base}"), digits)
         out.append(cells)
-    return out
+    return _drop_empty(out)
+
+
+def _drop_empty(rows: list[dict], keep=("solver", "vehicle", "init", "success")) -> list[dict]:
+    """Columns with no value in any row ("–" everywhere: iterations of a solver without any) are left out."""
+    empty = {c for c in (rows[0] if rows else {}) if c not in keep and all(r[c] in ("–", "") for r in rows)}
+    return [{k: v for k, v in r.items() if k not in empty} for r in rows]
+
+
+def skipped_note(rep: Report) -> str:
+    """The seeds that no track ran (skipped on every one), with the first reason given."""
+    never = rep.table2[rep.table2.planned == 0]
+    if never.empty:
+        return ""
+    skipped = rep.frame[rep.frame.status == "skipped"]
+    parts = []
+    for init in sorted(dict.fromkeys(never.initializer), key=_order):
+        reasons = skipped.loc[skipped.initializer == init, "message"].dropna()
+        parts.append(f"{_name(init)} (e.g. {reasons.iloc[0]})" if len(reasons) else _name(init))
+    return "Not in the table, skipped on every track: " + "; ".join(parts) + "."
 
 
 def _ordered(table: pd.DataFrame) -> pd.DataFrame:
@@ -310,7 +358,7 @@ def _ordered(table: pd.DataFrame) -> pd.DataFrame:
 
 def _drop_constant(rows: list[dict], cols=("solver", "vehicle", "grid [m]", "setting")) -> tuple[list[dict], dict]:
     """Columns with one value for all rows move to a caption (a one-solver run reads simply)."""
-    const = {c: rows[0][c] for c in cols if rows and len({r[c] for r in rows}) == 1}
+    const = {c: rows[0][c] for c in cols if rows and c in rows[0] and len({r[c] for r in rows}) == 1}
     return [{k: v for k, v in r.items() if k not in const} for r in rows], const
 
 
@@ -335,12 +383,13 @@ def significance_rows(rep: Report) -> list[dict]:
 
 
 def table1_rows(rep: Report) -> list[dict]:
+    """Ours, then the study's published rows (only beside rows of ours: nothing to compare otherwise)."""
     rows = []
     for _, r in rep.table1.assign(_rank=rep.table1.initializer.map(_order)).sort_values("_rank").iterrows():
         rows.append({"init": _name(r.initializer), "tracks": str(r.tracks),
                      "RMSE [m]": _pm(r.rmse_m_mean, r.rmse_m_std, ".2f"), "MAE [m]": _pm(r.mae_m_mean, r.mae_m_std, ".2f"),
                      "who": "ours"})
-    for init, (rmse, mae) in STUDY_TABLE_I.items():
+    for init, (rmse, mae) in STUDY_TABLE_I.items() if rows else ():
         rows.append({"init": _name(init), "tracks": "17", "RMSE [m]": f"{rmse[0]:.2f} ± {rmse[1]:.2f}",
                      "MAE [m]": f"{mae[0]:.2f} ± {mae[1]:.2f}", "who": "theirs (study, published)"})
     return rows
@@ -378,7 +427,9 @@ def legend(rep: Report) -> str:
             f"{_name(rep.baseline)} with the geometry seed (the study's reference) and against "
             f"{_name(rep.baseline)} in the same seed mode. Total = generation + optimization time; Δlap shows "
             f"whether the seeds reach the same lap time. A seed that failed on some tracks has its means over "
-            f"fewer tracks: compare it through Δ.")
+            f"fewer tracks: compare it through Δ. Δ of a time is – where the reference's mean is under "
+            f"{stats.MIN_BASE_TIME_S:g} s (overhead and timer jitter, no base for a percentage: compare the "
+            f"seconds).")
 
 
 # ---------------------------------------------------------------------------- Markdown
@@ -421,18 +472,24 @@ def markdown(rep: Report) -> str:
              "\n".join(f"- {f}" for f in _run_facts(rep.frame)) + "\n"]
     if rep.warnings:
         parts.append("\n".join(f"> **warning:** {w}" for w in rep.warnings) + "\n")
+    skipped = skipped_note(rep)
     parts += ["## Table II: solver effort and lap time per seed\n",
-              (f"Ours ({caption}).\n" if caption else "Ours.\n"), md_table(rows2), f"\n{legend(rep)}\n",
-              "\n### The study's published Table II (theirs)\n",
-              f"From *{STUDY}*: their machine and solver set-up, geometry seed; lap times about 85.2 s "
-              f"for every seed. Not comparable in absolute times with ours.\n", md_table(study_rows()),
-              "\n### Paired tests (p-values: Wilcoxon signed-rank / paired t-test, over tracks)\n",
+              (f"Ours ({caption}).\n" if caption else "Ours.\n"), md_table(rows2),
+              *([f"\n{skipped}\n"] if skipped else []), f"\n{legend(rep)}\n"]
+    if rep.with_study:
+        parts += ["\n### The study's published Table II (theirs)\n",
+                  f"From *{STUDY}*: {STUDY_SOLVER}, their machine and solver set-up, geometry seed; lap times "
+                  f"about 85.2 s for every seed. Not comparable in absolute times with ours.\n", md_table(study_rows())]
+    parts += ["\n### Paired tests (p-values: Wilcoxon signed-rank / paired t-test, over tracks)\n",
               md_table(significance_rows(rep)),
-              "\n## Table I: seed lines against the expert line\n",
-              "RMSE and MAE of d(s) of each run's stored seed line against the expert line (the `gt` seed line "
-              "on the same track and grid), mean ± sample std over tracks. `f1nn` lines come from the checkpoint "
-              "that held the track out (see the per-track table).\n", md_table(table1_rows(rep)),
-              "\n### Per track\n", md_table(per_track_rows(rep))]
+              "\n## Table I: seed lines against the expert line\n"]
+    if rep.table1_note:
+        parts.append(f"{rep.table1_note}\n")
+    else:
+        parts += ["RMSE and MAE of d(s) of each run's stored seed line against the expert line (the `gt` seed "
+                  "line on the same track and grid), mean ± sample std over tracks. `f1nn` lines come from the "
+                  "checkpoint that held the track out (see the per-track table).\n", md_table(table1_rows(rep)),
+                  "\n### Per track\n", md_table(per_track_rows(rep))]
     if rep.plots:
         parts.append("\n## Figures\n")
         for kind, heading in FIGURES:
@@ -480,13 +537,17 @@ def latex(rep: Report) -> str:
     rows2 = [{k: v for k, v in r.items() if not k.endswith("same mode")} for r in rows2]  # the paper's width
     caption = ", ".join(f"{k} {v}" for k, v in const.items() if v)
     per_track = [{k: v for k, v in r.items() if k != "expert"} for r in per_track_rows(rep)]
-    return "\n".join([
-        f"% bench report {rep.run_dir.name}: needs \\usepackage{{booktabs}} and \\usepackage{{graphicx}}",
-        tex_table(rows2, f"Solver effort and lap time per seed ({caption}). {legend(rep)}", "tab:seeds", wide=True),
+    skipped = skipped_note(rep)
+    table1 = ([f"% tab:seed-errors: {rep.table1_note}\n"] if rep.table1_note else [
         tex_table(table1_rows(rep), "Seed lines against the expert line: RMSE and MAE of d(s), mean ± std over "
                   "tracks; the study's rows are theirs.", "tab:seed-errors"),
         tex_table(per_track, "Seed-line errors per track (f1nn: the checkpoint that held the track out).",
-                  "tab:seed-errors-per-track"),
+                  "tab:seed-errors-per-track")])
+    return "\n".join([
+        f"% bench report {rep.run_dir.name}: needs \\usepackage{{booktabs}} and \\usepackage{{graphicx}}",
+        tex_table(rows2, f"Solver effort and lap time per seed ({caption}). {skipped + ' ' if skipped else ''}"
+                  f"{legend(rep)}", "tab:seeds", wide=True),
+        *table1,
     ])
 
 
@@ -507,13 +568,16 @@ def rich_tables(rep: Report) -> list:
 
     rows2, const = _drop_constant(table2_rows(rep))
     caption = ", ".join(f"{k} {v}" for k, v in const.items() if v)
-    out = [table(f"Table II: mean ± std across tracks, over ok runs ({caption})", rows2, legend(rep)),
-           table("the study's published Table II (theirs)", study_rows())]
+    skipped = skipped_note(rep)
+    out = [table(f"Table II: mean ± std across tracks, over ok runs ({caption})", rows2,
+                 f"{skipped}\n{legend(rep)}" if skipped else legend(rep))]
+    if rep.with_study:
+        out.append(table(f"the study's published Table II (theirs, {STUDY_SOLVER})", study_rows()))
     sig = significance_rows(rep)
     if sig:
         out.append(table(f"paired against '{rep.baseline}' and 'mc' over tracks (p: Wilcoxon / t-test)", sig))
-    if len(rep.errors):
-        out.append(table("Table I: seed lines against the expert line", table1_rows(rep)))
+    out.append(escape(rep.table1_note) if rep.table1_note
+               else table("Table I: seed lines against the expert line", table1_rows(rep)))
     return out
 
 
@@ -542,7 +606,7 @@ def write_plots(store: ResultStore, frame: pd.DataFrame, table2: pd.DataFrame, f
         for _, r in block.drop_duplicates(["initializer", "seed_mode"]).iterrows():
             label = _label(r, modes)
             if isinstance(r.get("line_file"), str):
-                line = pd.read_parquet(store.root / r.line_file)
+                line = pd.read_parquet(store.row_path(r, "line_file"))
                 if "vx_mps" in line:
                     profiles[f"{label} ({r.lap_time_s:.3f} s)"] = (line.s_m.to_numpy(), line.vx_mps.to_numpy())
         tried = frame[(frame.track == track) & (frame.solver == solver) & (frame.vehicle == vehicle)
@@ -550,7 +614,7 @@ def write_plots(store: ResultStore, frame: pd.DataFrame, table2: pd.DataFrame, f
         for _, r in tried.drop_duplicates(["initializer", "seed_mode"]).iterrows():
             if isinstance(r.get("history_file"), str):  # failed solves too: how they went wrong
                 label = _label(r, modes) + ("" if r.success else f" ({r.solver_status or r.status})")
-                histories[label] = pd.read_parquet(store.root / r.history_file)
+                histories[label] = pd.read_parquet(store.row_path(r, "history_file"))
         if profiles:
             out.append(plot_speed_profiles(profiles, folder / f"speed-{stem}.png", title=title))
         if histories:
@@ -563,8 +627,8 @@ def write_plots(store: ResultStore, frame: pd.DataFrame, table2: pd.DataFrame, f
             for _, r in mblock.iloc[sorted(range(len(mblock)), key=lambda i: _order(mblock.initializer.iloc[i]))].iterrows():
                 if not isinstance(r.get("line_file"), str):
                     continue
-                line = pd.read_parquet(store.root / r.line_file)
-                seed = pd.read_parquet(store.root / r.seed_file) if isinstance(r.get("seed_file"), str) else None
+                line = pd.read_parquet(store.row_path(r, "line_file"))
+                seed = pd.read_parquet(store.row_path(r, "seed_file")) if isinstance(r.get("seed_file"), str) else None
                 panels[f"{r.initializer} ({r.lap_time_s:.3f} s)"] = {
                     "seed": (seed.x_m.to_numpy(), seed.y_m.to_numpy()) if seed is not None else None,
                     "line": (line.x_m.to_numpy(), line.y_m.to_numpy()),

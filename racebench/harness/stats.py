@@ -61,7 +61,8 @@ def paired_tests(frame: pd.DataFrame, metric: str, baseline: str = "cl") -> pd.D
             rows.append({
                 **dict(zip(PAIR_WITHIN, group)), "initializer": init, "baseline": baseline, "metric": metric,
                 "pairs": len(pair), "mean_baseline": pair[baseline].mean(), "mean": pair[init].mean(),
-                "mean_diff": diff.mean(), "rel_change": diff.mean() / pair[baseline].mean(),
+                "mean_diff": diff.mean(),
+                "rel_change": relative_change(diff.mean(), pair[baseline].mean(), min_base(metric)),
                 "p_wilcoxon": wil, "p_ttest": ttest,
             })
     return pd.DataFrame(rows)
@@ -128,9 +129,29 @@ def with_seed_mode(frame: pd.DataFrame) -> pd.DataFrame:
     return frame
 
 
-def pair_test(values: pd.Series, reference: pd.Series) -> dict:
+MIN_BASE_TIME_S = 0.1
+"""The smallest reference time [s] a relative change of a time is given against. One call under
+0.1 s (a qss solve, the centre line's generation of ~0 s) is mostly Python overhead and timer
+jitter, so "+2800 %" against it says nothing about a seed: the change is NaN (shown as "–") and
+the seconds themselves are the comparison."""
+
+
+def min_base(metric: str) -> float:
+    """The smallest meaningful reference mean of ``metric`` for a relative change (0: any non-zero)."""
+    return MIN_BASE_TIME_S if metric.endswith("_time_s") else 0.0
+
+
+def relative_change(diff_mean: float, ref_mean: float, min_ref: float = 0.0) -> float:
+    """diff / ref, or NaN where the reference is zero, missing or below ``min_ref`` in size."""
+    if pd.isna(ref_mean) or not ref_mean or abs(ref_mean) < min_ref:
+        return np.nan
+    return diff_mean / ref_mean
+
+
+def pair_test(values: pd.Series, reference: pd.Series, min_ref: float = 0.0) -> dict:
     """Paired comparison of two per-track Series (index: track): pairs, means, mean difference,
-    relative change of the mean, and the p-values of the Wilcoxon signed-rank test (exact for small
+    relative change of the mean (NaN where the reference mean is below ``min_ref``, see
+    :data:`MIN_BASE_TIME_S`), and the p-values of the Wilcoxon signed-rank test (exact for small
     samples without ties) and of the paired t-test (NaN where fewer than two pairs differ)."""
     pair = pd.concat({"a": values, "b": reference}, axis=1).dropna()
     out = {"pairs": len(pair), "mean": np.nan, "mean_ref": np.nan, "mean_diff": np.nan, "rel_change": np.nan,
@@ -140,7 +161,7 @@ def pair_test(values: pd.Series, reference: pd.Series) -> dict:
     a, b = pair.a.astype(float), pair.b.astype(float)
     diff = a - b
     out.update(mean=a.mean(), mean_ref=b.mean(), mean_diff=diff.mean(),
-               rel_change=diff.mean() / b.mean() if b.mean() else np.nan)
+               rel_change=relative_change(diff.mean(), b.mean(), min_ref))
     if int((diff != 0).sum()) >= 2:
         with warnings.catch_warnings():  # equal differences on every track: scipy warns, the answer stands
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -172,7 +193,8 @@ def table_ii(frame: pd.DataFrame, references=("cl", "mc"), baseline: str = "cl",
     ``p_wilcoxon_<metric>_vs_<ref>``, ``p_ttest_<metric>_vs_<ref>`` and ``sig_<metric>_vs_<ref>``
     (paired over tracks against each of ``references`` in the same setting and seed mode);
     ``rel_<metric>_vs_<baseline>`` (same seed mode) and ``rel_<metric>_vs_<baseline>_<baseline_mode>``
-    (the reference row the study compares with) with its p-values. Rows are sorted.
+    (the reference row the study compares with) with its p-values; a relative change of a time is NaN
+    where the reference's mean is below :data:`MIN_BASE_TIME_S`. Rows are sorted.
     """
     frame = with_seed_mode(frame) if "seed_mode" not in frame else frame
     frame = frame.assign(setting=frame.setting.fillna("{}"), grid_m=frame.grid_m.astype(float))
@@ -198,15 +220,20 @@ def table_ii(frame: pd.DataFrame, references=("cl", "mc"), baseline: str = "cl",
                 row[f"p_wilcoxon_{m}_vs_{ref}"] = test["p_wilcoxon"] if test else np.nan
                 row[f"p_ttest_{m}_vs_{ref}"] = test["p_ttest"] if test else np.nan
                 row[f"sig_{m}_vs_{ref}"] = significant(test, alpha) if test else False
-            same = pair_test(col, _column(means, group, baseline))
-            row[f"rel_{m}_vs_{baseline}"] = same["rel_change"] if init != baseline else 0.0
-            geo = pair_test(col, _column(means, ref_group, baseline))
+            same = pair_test(col, _column(means, group, baseline), min_base(m))
+            row[f"rel_{m}_vs_{baseline}"] = same["rel_change"] if init != baseline else _zero(col, min_base(m))
+            geo = pair_test(col, _column(means, ref_group, baseline), min_base(m))
             is_ref = init == baseline and group[-1] == baseline_mode
-            row[f"rel_{m}_vs_{baseline}_{baseline_mode}"] = 0.0 if is_ref else geo["rel_change"]
+            row[f"rel_{m}_vs_{baseline}_{baseline_mode}"] = _zero(col, min_base(m)) if is_ref else geo["rel_change"]
             row[f"p_wilcoxon_{m}_vs_{baseline}_{baseline_mode}"] = np.nan if is_ref else geo["p_wilcoxon"]
             row[f"p_ttest_{m}_vs_{baseline}_{baseline_mode}"] = np.nan if is_ref else geo["p_ttest"]
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _zero(col: pd.Series, min_ref: float) -> float:
+    """The reference row's change against itself: 0, or NaN where its mean is no meaningful base."""
+    return relative_change(0.0, col.mean() if len(col) else np.nan, min_ref)
 
 
 def _column(means: pd.DataFrame, group: tuple, init: str) -> pd.Series:

@@ -180,7 +180,7 @@ def test_markers_appear_where_both_tests_are_significant(tmp_path):
     assert "‡" in nn_line.split("|")[4] and "†" not in nn_line.split("|")[4]
     assert r"$^\dagger$" in rep.latex
     assert any("mix hosts" in w for w in rep.warnings)
-    assert rep.errors.empty and "(no rows)" in rep.markdown
+    assert rep.errors.empty and "Table I is empty: no run of this folder stored a seed line." in rep.markdown
 
 
 def test_bench_report_command_writes_the_report_folder(tmp_path):
@@ -190,3 +190,73 @@ def test_bench_report_command_writes_the_report_folder(tmp_path):
     assert "Table II" in res.output and "theirs" in res.output and "Table I" in res.output
     assert (tmp_path / "r" / "report.md").is_file() and (tmp_path / "r" / "tables.tex").is_file()
     assert not (tmp_path / "r" / "plots").exists() and not (RUN / "report").exists()
+
+
+@pytest.fixture(scope="module")
+def qss_run(tmp_path_factory):
+    """A real qss run on two generated f1 tracks: cl (generated in ~0 s), shortest, and gt (skipped: no expert line)."""
+    out = tmp_path_factory.mktemp("qss")
+    res = CliRunner().invoke(main, ["run", "--init", "cl,shortest,gt", "--track", "builtin:hairpin,builtin:chicane",
+                                    "--solver", "qss", "--out", str(out), "--name", "qss"], catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    return out / "qss"
+
+
+def test_a_qss_run_reports_no_published_numbers_and_no_percentages_of_nothing(qss_run, tmp_path):
+    res = CliRunner().invoke(main, ["report", str(qss_run), "--out", str(tmp_path / "r"), "--no-plots"],
+                             catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    md = (tmp_path / "r" / "report.md").read_text()
+    for text in (md, res.output):
+        assert "521.6" not in text and "theirs" not in text  # the study measured mintime, not qss
+        assert "Table I is empty: no track of this run has an expert line" in text
+        assert "skipped on every track: GT (e.g. track builtin:" in text
+    rows = stored(qss_run)
+    t2 = build_report(qss_run, tmp_path / "again", plots=False).table2.set_index("initializer")
+    # cl's total time (generation ~0 s + a qss solve) is under 0.1 s: no relative change against it
+    assert rows[rows.initializer == "cl"].eval("init_time_s + solve_time_s").max() < 0.1
+    assert t2.filter(like="rel_total_time_s").isna().all().all()
+    assert t2.filter(like="rel_init_time_s").isna().all().all()
+    # the lap time is a base: shortest against cl, the mean over the two tracks
+    lap = rows[rows.status == "ok"].pivot(index="track", columns="initializer", values="lap_time_s")
+    assert t2.loc["shortest", "rel_lap_time_s_vs_cl"] == pytest.approx(lap.shortest.mean() / lap.cl.mean() - 1)
+    table = first_table(md.split("## Table II", 1)[1])
+    assert not {"Δtotal vs CL", "iterations", "worst iter.", "seed mode"} & set(table[0])  # "–" in every row
+    assert [r["init"] for r in table] == ["CL", "shortest"]  # gt ran nowhere: said under the table
+    assert [r["Δlap vs CL"] for r in table] == ["+0.00 %", f"{100 * (lap.shortest.mean() / lap.cl.mean() - 1):+.2f} %"]
+
+
+def first_table(md: str) -> list[dict]:
+    """The first Markdown table in ``md`` as one dict per row."""
+    block = md[md.index("\n|") + 1:].split("\n\n", 1)[0].splitlines()
+    cells = [[c.strip() for c in line.strip("|").split("|")] for line in block]
+    return [dict(zip(cells[0], row)) for row in cells[2:]]
+
+
+def stored(run: Path) -> pd.DataFrame:
+    return pd.DataFrame([json.loads(p.read_text()) for p in sorted((run / "runs").glob("*.json"))])
+
+
+def test_report_refuses_a_row_of_the_wrong_type_in_one_line(qss_run, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(qss_run, run)
+    path = sorted((run / "runs").glob("*.json"))[0]
+    row = json.loads(path.read_text())
+    path.write_text(json.dumps({**row, "lap_time_s": "fast"}))
+    res = CliRunner().invoke(main, ["report", str(run), "--no-plots"])
+    assert res.exit_code == 2
+    assert res.output.strip() == f"error: {path}: field 'lap_time_s' must be a number or null (got \"fast\"); fix or delete the file"
+
+
+def test_report_reads_no_file_outside_the_run_folder(tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(RUN, run)
+    rows = stored(run)
+    victim = rows[rows.initializer == "cl"].sort_values("run_key").iloc[0]
+    outside = tmp_path / "outside.parquet"
+    shutil.copyfile(run / victim.seed_file, outside)  # a readable file: only the path is wrong
+    path = run / "runs" / f"{victim.run_key}.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), "seed_file": "../outside.parquet"}))
+    res = CliRunner().invoke(main, ["report", str(run), "--no-plots"])  # absolute paths: test_results.py
+    assert res.exit_code == 2 and res.output.count("\n") == 1
+    assert f"{path}: field 'seed_file' = '../outside.parquet' leaves the run folder" in res.output
