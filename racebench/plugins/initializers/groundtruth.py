@@ -23,10 +23,15 @@ class GroundTruth:
     options = ()
 
     def skip_reason(self, track, vehicle):
-        if "gt" not in track.lines:
-            return (f"track {track.name} has no expert line (the dataset covers TUM circuits with "
-                    f"Formula 1 telemetry: bench dataset build)")
-        return None
+        """No expert line: on a TUM circuit it can be built (``bench dataset build``); any other track
+        (a generated builtin:* track, a CSV file) has no Formula 1 telemetry to build it from."""
+        if "gt" in track.lines:
+            return None
+        if track.name.startswith("tum:"):
+            return (f"track {track.name} has no expert line yet (it is built from the Formula 1 race "
+                    f"telemetry of the circuit: bench dataset build)")
+        return (f"track {track.name} has no expert line: expert lines come from Formula 1 race telemetry "
+                f"of real (TUM) circuits, and this track has none")
 
     def generate(self, track, vehicle, options) -> Raceline:
         return Raceline(track, track.lines["gt"].copy())

@@ -1,5 +1,7 @@
 """cl, gt and tum-raceline seeds."""
 
+import dataclasses
+
 import numpy as np
 
 from racebench.plugins.initializers.centerline import Centerline
@@ -15,8 +17,12 @@ def test_centerline_is_zero(circle_track, f1):
 
 
 def test_gt_skips_without_expert_line(circle_track, f1):
+    """Only a TUM circuit's expert line can be built; a generated track has no telemetry to build it from."""
     reason = GroundTruth().skip_reason(circle_track, f1)
-    assert "no expert line" in reason and "bench dataset build" in reason
+    assert reason == ("track circle has no expert line: expert lines come from Formula 1 race telemetry "
+                      "of real (TUM) circuits, and this track has none")
+    reason = GroundTruth().skip_reason(dataclasses.replace(circle_track, name="tum:Circle"), f1)
+    assert "no expert line yet" in reason and reason.endswith("bench dataset build)")
 
 
 def test_gt_uses_the_tracks_expert_line(circle_track, f1):
