@@ -133,6 +133,19 @@ def test_cli_bad_requests_are_one_line(shared_data, tmp_path, args, message):
     assert len([line for line in result.output.splitlines() if line.startswith("error")]) == 1
 
 
+def test_every_option_of_calibrate_and_dataset_has_help():
+    import click
+
+    from racebench.plugins.commands.calibrate import calibrate_cmd
+    from racebench.plugins.commands.dataset import dataset
+
+    commands = [calibrate_cmd, *dataset.commands.values()]
+    missing = [f"{c.name} {o.opts[0]}" for c in commands for o in c.params if isinstance(o, click.Option) and not o.help]
+    assert not missing and len(commands) == 3
+    help_text = CliRunner().invoke(calibrate_cmd, ["--help"]).output
+    assert "--step FLOAT RANGE" in help_text and "arc-length step" in help_text and "evaluations" in help_text
+
+
 def test_lateral_limit_matches_mintime_closed_form(f1):
     """Without aero, the profile's axle model (load sensitivity + lateral transfer) gives the
     same steady-state lateral acceleration as mintime's closed form."""

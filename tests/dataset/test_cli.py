@@ -1,6 +1,7 @@
 """``bench dataset build`` / ``show`` on a real circuit of the shared race telemetry."""
 
 import json
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -29,12 +30,15 @@ def test_build_writes_files_and_prints_the_quality_table(built):
     assert "study Table I" in (out / "quality.md").read_text()
 
 
-def test_show_writes_a_png(built, syn):
+def test_show_writes_a_png_into_results_not_into_the_dataset(built, syn, tmp_path):
     _, out = built
-    result = CliRunner().invoke(main, ["dataset", "show", "Spielberg", "--dir", str(out)],
-                                env={"RACEBENCH_DATA": str(syn.DATA)})
-    assert result.exit_code == 0, result.output
-    assert (out / "Spielberg.png").read_bytes()[:4] == b"\x89PNG"
+    runner = CliRunner()
+    with runner.isolated_filesystem(temp_dir=tmp_path):
+        result = runner.invoke(main, ["dataset", "show", "Spielberg", "--dir", str(out)],
+                               env={"RACEBENCH_DATA": str(syn.DATA)})
+        assert result.exit_code == 0, result.output
+        assert Path("results/dataset-Spielberg.png").read_bytes()[:4] == b"\x89PNG"
+    assert not list(out.glob("*.png"))
 
 
 def test_errors_are_one_line(tmp_path):

@@ -68,8 +68,10 @@ def _fixed(texts: tuple[str, ...]):
               help="weak prior toward the start values (fraction of the bound range; 0 = off)")
 @click.option("--loss", type=click.Choice(["linear", "soft_l1"]), default="linear", show_default=True,
               help="least-squares loss; soft_l1 counts residuals beyond 2 % linearly (robust to one odd circuit)")
-@click.option("--step", "step_m", default=2.0, show_default=True, type=click.FloatRange(0.5, 10))
-@click.option("--max-evals", default=200, show_default=True, type=click.IntRange(5))
+@click.option("--step", "step_m", default=2.0, show_default=True, type=click.FloatRange(0.5, 10),
+              help="arc-length step of the circuits' grid in the fit [m] (finer: slower, closer to the real line)")
+@click.option("--max-evals", default=200, show_default=True, type=click.IntRange(5),
+              help="most evaluations of the fit's residuals (each: a qss lap on every fitted circuit)")
 @click.option("--name", default=None, help="name of the calibrated vehicle (default: the start vehicle's)")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False, path_type=Path),
               help="TOML file to write")

@@ -46,14 +46,16 @@ def dataset():
               help="free: estimate the scale; fixed: use the source's units (0.1 m for FastF1)")
 @click.option("--loss", type=click.Choice(LOSS_CHOICES), default="auto", show_default=True,
               help="registration loss; auto keeps the one with the smaller border residual")
-@click.option("--max-laps", default=15, show_default=True, type=click.IntRange(1))
+@click.option("--max-laps", default=15, show_default=True, type=click.IntRange(1),
+              help="most laps averaged into the expert line (those of the chosen stint closest to its pace)")
 @click.option("--pace-tolerance", default=0.01, show_default=True, type=click.FloatRange(0, 1),
               help="largest relative deviation of a lap time from the stint's pace")
 @click.option("--margin", "margin_m", default=0.0, show_default=True, type=click.FloatRange(0),
               help="keep the expert line this many metres inside the borders")
 @click.option("--smooth", "smooth_m", default=40.0, show_default=True, type=click.FloatRange(1),
               help="smoothing cutoff (m): shorter waves of d(s) are sampling artefacts")
-@click.option("--step", "step_m", default=2.0, show_default=True, type=click.FloatRange(0.1))
+@click.option("--step", "step_m", default=2.0, show_default=True, type=click.FloatRange(0.1),
+              help="arc-length step of the expert line's grid [m]")
 @click.option("--report", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="also write the quality table as Markdown to this file")
 def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, max_laps, pace_tolerance,
@@ -132,7 +134,7 @@ def quality_table(rows: list[dict]) -> Table:
 @click.option("--dir", "data_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="dataset folder (default: $RACEBENCH_DATASET or the user cache)")
 @click.option("--out", "out_png", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="PNG to write (default: <dataset folder>/<TRACK>.png)")
+              help="PNG to write (default: results/dataset-<TRACK>.png, beside bench show track's).")
 def show_cmd(track, data_dir, out_png):
     """Plot a track, its registered laps and its expert line to PNG."""
     from racebench.dataset.plot import plot_dataset
@@ -149,7 +151,8 @@ def show_cmd(track, data_dir, out_png):
             mc = t.lines.get("tum-raceline")
     except RacebenchError:
         pass
-    path = plot_dataset(ds, out_png or (Path(data_dir or dataset_dir()) / f"{track}.png"), mc)
+    # the dataset folder is a cache that bench reads: a figure goes where the other figures go
+    path = plot_dataset(ds, out_png or Path("results") / f"dataset-{track}.png", mc)
     console.print(f"{track} → {path}")
 
 
