@@ -70,6 +70,10 @@ class Crossover:
         return (f"crossover at ({self.x_m:.1f}, {self.y_m:.1f}) m: s = {self.s_a_m:.1f} m passes "
                 f"s = {self.s_b_m:.1f} m at {self.angle_deg:.0f}°")
 
+    def notice(self, where: str) -> str:
+        """The one line a user is told about it (``where``: the track's source or name)."""
+        return f"{where}: {self.describe()} (a grade-separated crossover: accepted)"
+
 
 @dataclass(frozen=True, eq=False)
 class Track:
@@ -164,8 +168,7 @@ class Track:
             vehicle=vehicle, source=source,
         )
         for c in track.crossovers:
-            warnings.warn(f"{where}: {c.describe()} (a grade-separated crossover: accepted)",
-                          CrossoverNotice, stacklevel=2)
+            warnings.warn(c.notice(where), CrossoverNotice, stacklevel=2)
         return track
 
     @classmethod

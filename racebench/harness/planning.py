@@ -12,13 +12,14 @@ import difflib
 import hashlib
 import itertools
 import json
+import warnings
 from dataclasses import asdict, dataclass, field
 from typing import Any, Iterable
 
 from racebench.errors import InputError, RacebenchError
 from racebench.harness.plugins import Registry
 from racebench.options import defaults, parse_plugin_options, split_options
-from racebench.track import DEFAULT_STEP_M, Track
+from racebench.track import DEFAULT_STEP_M, CrossoverNotice, Track
 from racebench.vehicle import Vehicle
 
 AUTO_VEHICLE = "auto"
@@ -155,6 +156,15 @@ class TrackResolver:
         return self._cache[(spec, step_m)]
 
 
+def quiet_load(resolver: "TrackResolver", spec: str, step_m: float) -> Track:
+    """A track for a run, without its crossover notice: the plan tells it once (:attr:`Plan.notices`
+    from ``track.crossovers``), however often a run loads the track again (a worker, a re-plan after
+    the expert lines were built, a warnings filter reset in between)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CrossoverNotice)
+        return resolver.load(spec, step_m)
+
+
 def check_grid(track: Track, step_requested_m: float) -> None:
     """Refuse a grid too coarse to represent the track (a line that cuts corners is not a run)."""
     r_min = 1.0 / max(float(abs(track.kappa_radpm).max()), 1e-9)
@@ -184,9 +194,10 @@ def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initialize
     plan.request = {"tracks": track_names, "vehicles": vehicle_specs, "initializers": init_names,
                     "solvers": solver_names, "repeat": repetitions, "step_m": step_m,
                     "options": dict(sorted((options or {}).items()))}
-    loaded = {t: resolver.load(t, step_m) for t in track_names}
+    loaded = {t: quiet_load(resolver, t, step_m) for t in track_names}
     for track in loaded.values():
         check_grid(track, step_m)
+        plan.notices += [c.notice(track.source or track.name) for c in track.crossovers]
     vehicles_by_spec: dict[str, Vehicle] = {}
     for v in vehicle_specs + [t.vehicle for t in loaded.values()] * (AUTO_VEHICLE in vehicle_specs):
         if v != AUTO_VEHICLE and v not in vehicles_by_spec:

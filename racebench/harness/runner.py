@@ -22,7 +22,7 @@ from typing import Callable
 from racebench.errors import RacebenchError, SkipRun
 from racebench.harness.executors import Executor, SequentialExecutor
 from racebench.harness.machine import code_version, machine_info
-from racebench.harness.planning import Plan, RunSpec, Skip, TrackResolver, plugin_options
+from racebench.harness.planning import Plan, RunSpec, Skip, TrackResolver, plugin_options, quiet_load
 from racebench.harness.plugins import Registry, load_registry
 from racebench.harness.records import RunRecord, Status
 from racebench.harness.results import ResultStore
@@ -64,7 +64,7 @@ def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Regi
     rec.machine.update({**(context or {}), "load_1min_start": f"{os.getloadavg()[0]:.2f}"})
     line = seed = history = None
     try:
-        track = TrackResolver(registry).load(spec.track, spec.step_m)
+        track = quiet_load(TrackResolver(registry), spec.track, spec.step_m)
         rec.step_m = track.step_m
         vehicle = registry.vehicle(spec.vehicle)
         init = registry.initializers[spec.initializer]

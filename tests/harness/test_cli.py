@@ -87,7 +87,8 @@ def test_report_prints_statistics_and_writes_plots(tmp_path):
     assert res.exit_code == 0, res.output
     rep = bench("report", str(tmp_path / "rep"))
     assert rep.exit_code == 0, rep.output
-    assert "mean ± std" in rep.output and "paired against 'cl'" in rep.output and "theirs" in rep.output
+    assert "mean ± std" in rep.output and "paired against 'cl'" in rep.output
+    assert "theirs" not in rep.output  # the study's numbers are mintime's, not qss's
     folder = tmp_path / "rep" / "report"
     assert (folder / "report.md").is_file() and (folder / "tables.tex").is_file()
     pngs = sorted(p.name for p in (folder / "plots").glob("*.png"))
@@ -96,6 +97,19 @@ def test_report_prints_statistics_and_writes_plots(tmp_path):
     other = bench("report", str(tmp_path / "rep"), "--out", str(tmp_path / "elsewhere"), "--no-plots")
     assert other.exit_code == 0 and (tmp_path / "elsewhere" / "report.md").is_file()
     assert not (tmp_path / "elsewhere" / "plots").exists()
+
+
+def test_a_crossover_notice_prints_once_per_run_and_not_in_report(tmp_path):
+    """Told by the plan from the track's crossovers: once in every run (the second run in this
+    process finds the track loaded already), never by the runs' own loads or by the report."""
+    for name in ("a", "b"):
+        res = bench("run", "--init", "cl", "--track", "builtin:figure-eight", "--out", str(tmp_path), "--name", name)
+        assert res.exit_code == 0, res.output
+        assert [line for line in res.output.splitlines() if line.startswith("notice:")] == [
+            "notice: racebench builtin curve 'figure-eight': crossover at (0.0, 0.0) m: s = 486.0 m passes "
+            "s = 1199.1 m at 53° (a grade-separated crossover: accepted)"]
+    rep = bench("report", str(tmp_path / "a"), "--no-plots")  # Table I still loads the track for a gt line
+    assert rep.exit_code == 0 and "notice:" not in rep.output
 
 
 def run_json(tmp_path, name):
