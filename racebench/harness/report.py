@@ -335,7 +335,7 @@ def _drop_empty(rows: list[dict], keep=("solver", "vehicle", "init", "success"))
 
 
 def skipped_note(rep: Report) -> str:
-    """The seeds that no track ran (skipped on every one), with the first reason given."""
+    """The seeds left out of Table II since every track of a row's group skipped them, with a reason."""
     never = rep.table2[rep.table2.planned == 0]
     if never.empty:
         return ""
@@ -344,7 +344,7 @@ def skipped_note(rep: Report) -> str:
     for init in sorted(dict.fromkeys(never.initializer), key=_order):
         reasons = skipped.loc[skipped.initializer == init, "message"].dropna()
         parts.append(f"{_name(init)} (e.g. {reasons.iloc[0]})" if len(reasons) else _name(init))
-    return "Not in the table, skipped on every track: " + "; ".join(parts) + "."
+    return "Left out where every track skipped them: " + "; ".join(parts) + "."
 
 
 def _ordered(table: pd.DataFrame) -> pd.DataFrame:

@@ -210,7 +210,7 @@ def test_a_qss_run_reports_no_published_numbers_and_no_percentages_of_nothing(qs
     for text in (md, res.output):
         assert "521.6" not in text and "theirs" not in text  # the study measured mintime, not qss
         assert "Table I is empty: no track of this run has an expert line" in text
-        assert "skipped on every track: GT (e.g. track builtin:" in text
+        assert "Left out where every track skipped them: GT (e.g. track builtin:" in text
     rows = stored(qss_run)
     t2 = build_report(qss_run, tmp_path / "again", plots=False).table2.set_index("initializer")
     # cl's total time (generation ~0 s + a qss solve) is under 0.1 s: no relative change against it
