@@ -4,11 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from racebench.track import Track
+
+if TYPE_CHECKING:
+    from scipy.interpolate import CubicSpline
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,6 +53,8 @@ class Raceline:
 
     @cached_property
     def _spline(self) -> CubicSpline:
+        from scipy.interpolate import CubicSpline
+
         t = self.track
         pts = np.vstack([self.xy, self.xy[:1]])
         return CubicSpline(np.append(t.s_m, t.length_m), pts, bc_type="periodic")

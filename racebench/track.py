@@ -22,14 +22,14 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import sparse
-from scipy.interpolate import CubicSpline
-from scipy.sparse.linalg import spsolve
-from scipy.spatial import cKDTree
 
 from racebench.errors import InputError, Notice
+
+if TYPE_CHECKING:
+    from scipy.interpolate import CubicSpline
 
 DEFAULT_STEP_M = 2.0
 MIN_RAW_POINTS = 8
@@ -114,6 +114,8 @@ class Track:
         median raw point spacing, ~10 m for the TUM database): it removes digitization noise
         from map data while a circle keeps its radius to well under a millimetre.
         """
+        from scipy.interpolate import CubicSpline
+
         where = source or name
         x, y, wr, wl = (np.asarray(a, dtype=float).ravel() for a in (x_m, y_m, w_right_m, w_left_m))
         _validate_raw(x, y, wr, wl, where)
@@ -288,6 +290,9 @@ class Track:
         tight hairpin projects onto a tiny s interval, but still crosses every normal once.
         The curve is joined by a periodic cubic spline and split into ``sample_m`` chords.
         """
+        from scipy.interpolate import CubicSpline
+        from scipy.spatial import cKDTree
+
         x, y = np.asarray(x_m, float), np.asarray(y_m, float)
         seg = np.hypot(np.diff(x, append=x[0]), np.diff(y, append=y[0]))
         keep = seg > 1e-6
@@ -349,6 +354,8 @@ class Track:
     def _nearest_s(self, px, py, s_near_m=None, window_m=None) -> np.ndarray:
         """s of the nearest point of a dense sampling of c(s); only within s_near ± window when
         given (the same pass as s_near)."""
+        from scipy.spatial import cKDTree
+
         if s_near_m is not None:
             h = 0.25 * self.step_m
             offsets = np.arange(-window_m, window_m + h, h)
@@ -389,6 +396,9 @@ class Track:
 # ---------------------------------------------------------------------- helpers
 def _periodic_smooth(points: np.ndarray, wavelength_samples: float) -> np.ndarray:
     """Periodic Whittaker smoother with third differences; cut-off at ``wavelength_samples``."""
+    from scipy import sparse
+    from scipy.sparse.linalg import spsolve
+
     n = len(points)
     if wavelength_samples <= 1.0:
         return points
@@ -402,6 +412,8 @@ def _periodic_smooth(points: np.ndarray, wavelength_samples: float) -> np.ndarra
 
 
 def _periodic_spline(s, x, y, length) -> CubicSpline:
+    from scipy.interpolate import CubicSpline
+
     s_ext = np.append(s, length)
     pts = np.column_stack([np.append(x, x[0]), np.append(y, y[0])])
     return CubicSpline(s_ext, pts, bc_type="periodic")
@@ -470,6 +482,8 @@ def _min_separation(w_right, w_left) -> float:
 def _segment_crossings(p: np.ndarray):
     """Crossing non-adjacent segments of the closed polyline p (N, 2): indices i < j of the
     segments (p_i → p_{i+1}) and the crossing's fractions t, v along each."""
+    from scipy.spatial import cKDTree
+
     q = np.roll(p, -1, axis=0)
     n = len(p)
     seg = q - p
@@ -503,6 +517,8 @@ def _check_self_intersection(x, y, where: str, min_separation_m: float = np.inf)
     """Reject a closed polyline that crosses itself where the two passes are close along the
     line (a kink, a loop from bad data); crossings ``min_separation_m`` or more apart along the
     line are crossovers, left to :func:`_crossovers` on the track grid."""
+    from scipy.spatial import cKDTree
+
     p = np.column_stack([x, y])
     n = len(p)
     seg = np.hypot(*(np.roll(p, -1, axis=0) - p).T)

@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import find_peaks
 
 
 @dataclass(frozen=True)
@@ -56,6 +55,8 @@ def speed_at_real_samples(s_line_m: np.ndarray, v_mps: np.ndarray, length_m: flo
 def compare_traces(distance_m: np.ndarray, real_mps: np.ndarray, model_mps: np.ndarray, real_lap_s: float,
                    model_lap_s: float, window_m: float = 60.0) -> TraceComparison:
     """``model_mps`` sampled at the real ``distance_m`` (see :func:`speed_at_real_samples`)."""
+    from scipy.signal import find_peaks
+
     d = np.asarray(distance_m, float)
     real_kmh, model_kmh = 3.6 * np.asarray(real_mps), 3.6 * np.asarray(model_mps)
     idx, _ = find_peaks(-real_kmh, prominence=15.0, distance=5)

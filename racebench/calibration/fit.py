@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from racebench.calibration.compare import compare_traces, speed_at_real_samples
 from racebench.qss_axles import speed_profile
@@ -112,6 +111,8 @@ def calibrate(vehicle: Vehicle, specs: list[FitSpec], targets: Sequence, held_ou
     ``f_scale`` count linearly) keeps a circuit whose database layout differs from the one raced
     (see docs/vehicles.md) from pulling the whole car.
     """
+    from scipy.optimize import least_squares
+
     if not specs:
         raise InputError("nothing to fit: give at least one --fit NAME=LOW:HIGH")
     if not targets:

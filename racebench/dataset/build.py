@@ -10,15 +10,14 @@ import numpy as np
 
 import racebench
 from racebench.dataset.averaging import Average, LapLine, fit_lap, robust_average
+from racebench.dataset.choices import LOSS_CHOICES
 from racebench.dataset.cleaning import CleanLap, clean_lap, path_length
 from racebench.dataset.model import Session
 from racebench.dataset.quality import line_errors, mc_line
-from racebench.dataset.registration import LOSSES, ReferenceLine, Registration, register, register_corridor
+from racebench.dataset.registration import ReferenceLine, Registration, register, register_corridor
 from racebench.dataset.selection import Selection, SelectionRules, select_laps
 from racebench.errors import InputError
 from racebench.track import Track
-
-LOSS_CHOICES = ("auto", *LOSSES)
 
 
 @dataclass(frozen=True)

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from racebench.dataset.choices import KEEP_MODES
 from racebench.dataset.model import LapPositions
 from racebench.errors import InputError
 
-KEEP_MODES = ("raw", "all")
 MIN_DISTINCT_M = 0.05
 """Consecutive points closer than this (m) are duplicates; the first one is kept."""
 

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
-import pandas as pd
 
 from racebench.errors import InputError
+
+if TYPE_CHECKING:  # pandas is imported where a timing table is made: telemetry plugins register without it
+    import pandas as pd
 
 TIMING_COLUMNS: dict[str, str] = {
     "driver": "three-letter driver code",
@@ -34,6 +36,8 @@ _FLAGS = ("pit_in", "pit_out", "accurate", "deleted", "rainfall")
 
 def timing_frame(rows: list[dict]) -> pd.DataFrame:
     """A timing table with every column of :data:`TIMING_COLUMNS`, missing values as None/NaN."""
+    import pandas as pd
+
     df = pd.DataFrame(rows, columns=list(TIMING_COLUMNS))
     df["driver"] = df["driver"].astype(str)
     df["lap"] = df["lap"].astype(int)

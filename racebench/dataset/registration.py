@@ -22,11 +22,10 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
+from racebench.dataset.choices import SCALE_MODES
 from racebench.errors import InputError
 from racebench.track import Track
 
-SCALE_MODES = ("free", "fixed")
-LOSSES = ("centerline", "corridor")
 SAMPLE_STEP_M = 0.5
 TRIM_M = 5.0
 """Points farther than this outside the corridor are left out of the fit (layout changes, pit lane)."""

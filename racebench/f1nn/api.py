@@ -8,13 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
+from racebench.f1nn.features import DEFAULT_VARIANT
 from racebench.f1nn.inference import predict_track
 from racebench.f1nn.select import AUTO, choose
 from racebench.mincurv import min_curvature
 from racebench.track import Track
 
-DEFAULT_VARIANT = "residual"
-"""The variant with the lower mean held-out RMSE (docs/f1nn.md, Table I)."""
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,8 @@ KAPPA_SCALE_M = 50.0
 LENGTH_SCALE_M = 10.0
 """Offsets and border distances [m] / this = their channels."""
 VARIANTS = ("study", "residual")
+DEFAULT_VARIANT = "residual"
+"""The variant with the lower mean held-out RMSE (docs/f1nn.md, Table I)."""
 
 
 @dataclass(frozen=True)

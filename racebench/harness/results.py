@@ -29,16 +29,18 @@ import json
 import os
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from racebench.errors import RacebenchError
 from racebench.export import trajectory_text
 from racebench.harness.records import RunRecord, Status
 from racebench.raceline import Raceline
+
+if TYPE_CHECKING:  # pandas and pyarrow are imported where a table is written or read
+    import pandas as pd
+    import pyarrow as pa
 
 
 def _file_mode() -> int:
@@ -66,6 +68,9 @@ def atomic_write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
 
 
 def atomic_write_frame(path: Path, frame: pd.DataFrame | pa.Table) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
@@ -131,6 +136,8 @@ class ResultStore:
             atomic_write_frame(self.root / "lines" / f"{key}.seed.parquet", _line_frame(seed))
             record.seed_file = f"lines/{key}.seed.parquet"
         if history:
+            import pandas as pd
+
             atomic_write_frame(self.root / "history" / f"{key}.parquet", pd.DataFrame(history))
             record.history_file = f"history/{key}.parquet"
         atomic_write_bytes(self.run_path(key), json.dumps(record.to_row(), indent=1, default=_json_default).encode())
@@ -138,6 +145,8 @@ class ResultStore:
 
     def consolidate(self) -> pd.DataFrame:
         """Rebuild results.parquet from the per-run rows (under a lock: writers never lose a row)."""
+        import pandas as pd
+
         self.root.mkdir(parents=True, exist_ok=True)
         with open(self.root / ".table.lock", "a") as fh:
             fcntl.flock(fh, fcntl.LOCK_EX)
@@ -206,12 +215,16 @@ class ResultStore:
         atomic_write_bytes(self.plan_path, json.dumps(request, indent=1, default=str).encode())
 
     def line(self, key: str) -> pd.DataFrame:
+        import pandas as pd
+
         return pd.read_parquet(self.root / "lines" / f"{key}.parquet")
 
 
 def _line_frame(line: Raceline) -> pa.Table:
     """The line's per-point arrays as a table (pyarrow directly: pandas' conversion costs more
     than the write)."""
+    import pyarrow as pa
+
     return pa.table({k: np.asarray(v) for k, v in line.arrays().items() if np.ndim(v) == 1})
 
 

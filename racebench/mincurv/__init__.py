@@ -40,13 +40,26 @@ from racebench.mincurv.defaults import (
     BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM,
     DEFAULT_WEIGHTED,
 )
-from racebench.mincurv.geometry import (
-    Linearization, _points, closed_spline, curvature_cost, frame_bounds, line_cost, line_curvature, linearize,
-    offset_bounds, simpson_weights, spline_system,
-)
 from racebench.mincurv.options import OPTIONS, MinCurvOptions
-from racebench.mincurv.qp import _CACHE, QpFailure, _weight_gradient, curvature_jacobian
-from racebench.mincurv.solve import MinCurvResult, min_curvature
+
+_LAZY = {
+    **dict.fromkeys(["Linearization", "_points", "closed_spline", "curvature_cost", "frame_bounds", "line_cost",
+                     "line_curvature", "linearize", "offset_bounds", "simpson_weights", "spline_system"],
+                    "racebench.mincurv.geometry"),
+    **dict.fromkeys(["_CACHE", "QpFailure", "_weight_gradient", "curvature_jacobian"], "racebench.mincurv.qp"),
+    **dict.fromkeys(["MinCurvResult", "min_curvature"], "racebench.mincurv.solve"),
+}
+"""Names whose modules import scipy and Clarabel: loaded on first use (PEP 562), so the options and
+defaults (what a plugin registers) come without them."""
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "BACKENDS", "DEFAULT_MAX_ITERATIONS", "DEFAULT_MIN_SPACING_RATIO", "DEFAULT_QP_MAX_ITER", "DEFAULT_TOL_RADPM",

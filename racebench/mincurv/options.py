@@ -1,17 +1,22 @@
-"""The options of the minimum-curvature line (``-o mincurv.<key>=<value>``) and their typed form."""
+"""The options of the minimum-curvature line (``-o mincurv.<key>=<value>``) and their typed form.
+
+Light on purpose (no scipy, no Clarabel): the ``mincurv`` and ``mc`` plugins register these options.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-
-from racebench.track import Track
 from racebench.options import Option
 from racebench.mincurv.defaults import (
     BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM,
     DEFAULT_WEIGHTED,
 )
-from racebench.mincurv.solve import MinCurvResult, min_curvature
+
+if TYPE_CHECKING:  # the solver (scipy, Clarabel) is imported by solve(), not with the options
+    from racebench.mincurv.solve import MinCurvResult
+    from racebench.track import Track
 
 OPTIONS: tuple[Option, ...] = (
     Option("width_m", float, None, "vehicle width the line keeps from the borders [m] (default: the vehicle's optimization_width_m)", low=0),
@@ -40,6 +45,8 @@ class MinCurvOptions:
     min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO
 
     def solve(self, track: Track, vehicle_width_m: float) -> MinCurvResult:
+        from racebench.mincurv.solve import min_curvature
+
         width = vehicle_width_m if self.width_m is None else self.width_m
         return min_curvature(track, width, margin_m=self.margin_m, weighted=self.weighted,
                              max_iterations=self.iterations, tol_radpm=self.tol_radpm,

@@ -1,10 +1,12 @@
-"""Hooks of the example plugin: one initializer and one vehicle."""
+"""Hooks of the example plugin: one initializer and one vehicle.
+
+cvxpy and scipy are imported inside ``generate``, not at the top: racebench imports every plugin
+to list it (``bench --help``, ``bench list``), so a plugin that registers cheaply keeps those fast.
+"""
 
 from pathlib import Path
 
-import cvxpy as cp
 import numpy as np
-import scipy.sparse as sp
 
 from racebench import Raceline, hookimpl
 from racebench.errors import RacebenchError
@@ -29,6 +31,9 @@ class ShortestPath:
         return None
 
     def generate(self, track, vehicle, options) -> Raceline:
+        import cvxpy as cp
+        import scipy.sparse as sp
+
         n = track.n_points
         half = vehicle.optimization_width_m / 2
         c = np.column_stack([track.x_m, track.y_m])

@@ -1,4 +1,8 @@
-"""``bench dataset``: build the expert-raceline dataset from telemetry and look at it."""
+"""``bench dataset``: build the expert-raceline dataset from telemetry and look at it.
+
+The options' choices come from :mod:`racebench.dataset.choices`; the pipeline (scipy, pandas) is
+imported when a command runs, so ``bench --help`` does not load it.
+"""
 
 from __future__ import annotations
 
@@ -11,13 +15,10 @@ from rich.table import Table
 
 from racebench import hookimpl
 from racebench.data import dataset_dir
-from racebench.dataset.build import LOSS_CHOICES, BuildOptions, build_and_write
-from racebench.dataset.cleaning import KEEP_MODES
+from racebench.dataset.choices import KEEP_MODES, LOSS_CHOICES, SCALE_MODES
 from racebench.dataset.files import read_dataset
 from racebench.dataset.quality import STUDY_TABLE_I, TABLE_COLUMNS, markdown_table, summary_stats
 from racebench.text import format_cell
-from racebench.dataset.registration import SCALE_MODES
-from racebench.dataset.selection import SelectionRules
 from racebench.dataset.sources import resolve_source
 from racebench.errors import RacebenchError
 from racebench.harness.plugins import load_registry
@@ -59,6 +60,9 @@ def dataset():
 def build_cmd(source_spec, tracks, out_dir, driver, session, keep, scale, loss, max_laps, pace_tolerance,
               margin_m, smooth_m, step_m, report):
     """Build dataset files (one per track) and print the quality table."""
+    from racebench.dataset.build import BuildOptions, build_and_write
+    from racebench.dataset.selection import SelectionRules
+
     registry = load_registry()
     source, location = resolve_source(source_spec, registry.telemetry_sources)
     names = list(tracks)

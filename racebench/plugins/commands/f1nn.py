@@ -1,4 +1,8 @@
-"""``bench train``: F1-NN training (a ``racebench_commands`` plugin over :mod:`racebench.f1nn`)."""
+"""``bench train``: F1-NN training (a ``racebench_commands`` plugin over :mod:`racebench.f1nn`).
+
+The options come from light modules (:mod:`racebench.f1nn.config`, :mod:`racebench.f1nn.features`);
+torch and the training code are imported when the command runs, so ``bench --help`` stays fast.
+"""
 
 from __future__ import annotations
 
@@ -13,12 +17,8 @@ from rich.table import Table
 from racebench import hookimpl
 from racebench.data import cache_dir
 from racebench.errors import InputError
-from racebench.f1nn.campaign import run_campaign
-from racebench.f1nn.crossval import make_folds
-from racebench.f1nn.data import F1_WIDTH_M, dataset_names, load_expert_tracks
+from racebench.f1nn.config import AUGMENTATIONS, TrainConfig
 from racebench.f1nn.features import VARIANTS
-from racebench.f1nn.select import CHECKPOINT_DIR
-from racebench.f1nn.train import AUGMENTATIONS, TrainConfig
 
 DEFAULTS = TrainConfig()
 
@@ -52,6 +52,11 @@ def train(variant, history, future, target, epochs, stride, augment, history_noi
           no_all_tracks, dataset_dir, out_dir, install):
     """Train F1-NN (leave-3-tracks-out folds + all tracks) and score every held-out track."""
     import torch
+
+    from racebench.f1nn.campaign import run_campaign
+    from racebench.f1nn.crossval import make_folds
+    from racebench.f1nn.data import F1_WIDTH_M, dataset_names, load_expert_tracks
+    from racebench.f1nn.select import CHECKPOINT_DIR
 
     console = Console()
     if target > future:

@@ -2,13 +2,14 @@
 
 On a dataset track it uses the cross-validation checkpoint that held the track out; elsewhere
 the all-tracks checkpoint shipped in the package. The line's ``info`` (checkpoint, variant,
-fold, scale, mc time) goes into the run's row as ``seed_*`` columns.
+fold, scale, mc time) goes into the run's row as ``seed_*`` columns. torch is imported by the
+first :meth:`F1nnInitializer.generate`, not by registering the plugin.
 """
 
 from __future__ import annotations
 
 from racebench import hookimpl
-from racebench.f1nn import DEFAULT_VARIANT, VARIANTS, predict_line
+from racebench.f1nn import DEFAULT_VARIANT, VARIANTS
 from racebench.options import Option
 from racebench.raceline import Raceline
 
@@ -28,6 +29,8 @@ class F1nnInitializer:
 
     def generate(self, track, vehicle, options) -> Raceline:
         """Raises InputError for an unusable checkpoint or one that trained on ``track``."""
+        from racebench.f1nn.api import predict_line  # torch: only when a line is predicted
+
         line = predict_line(track, vehicle.optimization_width_m, options["variant"], options["checkpoint"])
         return Raceline(track, line.d_m, info={"checkpoint": line.checkpoint, "variant": line.variant,
                                                "fold": line.fold, "scale": line.scale, "mc_time_s": line.mc_time_s})

@@ -9,7 +9,6 @@ with a reason, not failed.
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from racebench import hookimpl
-from racebench.dataset.build import BuildOptions, build_and_write
 from racebench.dataset.files import read_dataset
 from racebench.errors import RacebenchError
 from racebench.raceline import Raceline
@@ -39,6 +38,8 @@ def racebench_initializers():
 
 @hookimpl
 def racebench_before_runs(tracks, initializers, registry, console):
+    from racebench.dataset.build import BuildOptions, build_and_write  # scipy, pandas: only to build
+
     source = registry.telemetry_sources.get(SOURCE)
     location = source.default_location() if source is not None and "gt" in initializers else None
     if not location:

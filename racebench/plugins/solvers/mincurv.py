@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 
 from racebench import hookimpl
-from racebench.mincurv import OPTIONS, MinCurvOptions, QpFailure
+from racebench.mincurv import OPTIONS, MinCurvOptions
 from racebench.qss import solve_qss
 from racebench.raceline import Raceline
 from racebench.types import SolverResult
@@ -27,6 +27,8 @@ class MinCurvSolver:
         return None
 
     def solve(self, seed: Raceline, vehicle: Vehicle, options: dict) -> SolverResult:
+        from racebench.mincurv.qp import QpFailure
+
         opts = MinCurvOptions(**options)
         try:
             res = opts.solve(seed.track, vehicle.optimization_width_m)

@@ -6,6 +6,7 @@ per tyre (see :mod:`racebench.mintime`). The seed line becomes IPOPT's initial p
 records IPOPT's iterations, status, build / IPOPT / function-evaluation times and the
 per-iteration objective and infeasibilities; the optimized line carries n, v, a_x, a_y, the
 other states and the controls. Options: ``racebench.mintime.config.OPTIONS`` (``bench options mintime``).
+CasADi is imported by the first :meth:`MintimeSolver.solve`, not by registering the plugin.
 """
 
 from __future__ import annotations
@@ -14,10 +15,6 @@ import time
 
 from racebench import hookimpl
 from racebench.mintime.config import OPTIONS, config_from_values
-from racebench.mintime.diagnose import SUCCESS, failure_message
-from racebench.mintime.nlp import CasadiError
-from racebench.mintime.solve import solve_mintime
-from racebench.mintime.verify import verify_solution
 from racebench.raceline import Raceline
 from racebench.types import SolverResult
 from racebench.vehicle import Vehicle
@@ -32,6 +29,11 @@ class MintimeSolver:
         return None
 
     def solve(self, seed: Raceline, vehicle: Vehicle, options: dict) -> SolverResult:
+        from racebench.mintime.diagnose import SUCCESS, failure_message
+        from racebench.mintime.nlp import CasadiError  # CasADi: imported by the first solve
+        from racebench.mintime.solve import solve_mintime
+        from racebench.mintime.verify import verify_solution
+
         t0 = time.perf_counter()
         cfg = config_from_values(options, vehicle)
         try:

@@ -8,15 +8,17 @@ under ``<racebench cache>/fastf1``. Everything after FastF1 hands over its DataF
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
-import pandas as pd
 
 from racebench.data import cache_dir
 from racebench.dataset.model import Session, gaps_at_line, lap_positions, timing_frame
 from racebench.dataset.sources import EVENT_NAMES
 from racebench.errors import InputError
+
+if TYPE_CHECKING:  # pandas is imported where FastF1's tables are converted
+    import pandas as pd
 
 POSITION_UNITS_M = 0.1
 """FastF1 X/Y position channels are in 1/10 m."""
@@ -82,6 +84,8 @@ def import_fastf1():
 
 
 def _seconds(series: pd.Series) -> np.ndarray:
+    import pandas as pd
+
     return pd.to_timedelta(series).dt.total_seconds().to_numpy(dtype=float)
 
 
@@ -111,6 +115,8 @@ def timing_from_fastf1(laps: pd.DataFrame, weather: pd.DataFrame | None = None) 
         else:
             start_s = end_s - df["lap_time_s"].to_numpy()
         rain = rain_during(start_s, end_s, _seconds(weather["Time"]), weather["Rainfall"].to_numpy(dtype=bool))
+        import pandas as pd
+
         df["rainfall"] = pd.Series(rain, index=df.index, dtype=object)
     return df
 
