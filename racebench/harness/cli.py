@@ -245,6 +245,8 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
         plan = make_plan()
     for notice in plan.notices:
         console.print(f"[yellow]notice:[/] {escape(notice)}", highlight=False)
+    from racebench.harness.executors import ExecutorStopped
+
     executor = make_executor(executor_name, reg, workers=workers, scheduler=scheduler, retries=retries,
                              slurm=_parse_options(slurm_pairs), threads_per_worker=threads_per_worker)
     with store.lock():
@@ -271,6 +273,12 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
             console.print(f"[yellow]interrupted:[/] {done} of {len(plan.items)} runs are done and kept in {store.root}; "
                           f"continue with: bench run --resume --out {out_dir} --name {run_name}")
             sys.exit(EXIT_INTERRUPTED)
+        except ExecutorStopped as exc:  # no worker left, or the cluster did not start: one line, exit 1
+            done = len(store.done_keys())
+            click.echo(click.style("error:", fg="red", bold=True) + f" {exc}; {done} of {len(plan.items)} runs are "
+                       f"done and kept in {store.root}; continue with: bench run --resume --out {out_dir} "
+                       f"--name {run_name}", err=True)
+            sys.exit(EXIT_FAILED)
     for warning in reg.warnings:
         console.print(f"[yellow]warning:[/] {escape(warning)}", highlight=False)
     console.print(summary_table(records))

@@ -11,7 +11,9 @@ executes them, and ``--resume`` works across executors.
   dask-jobqueue (``--executor slurm``). Each worker runs one run at a time with its BLAS/OpenMP
   threads limited; CasADi, IPOPT and torch objects are built inside the worker, never pickled.
   A worker that dies mid-run is replaced by dask; its run is retried ``retries`` times and then
-  recorded as failed with the reason.
+  recorded as failed with the reason. When no worker is left and a local cluster cannot start
+  one again (its nannies gave up), the runs not done are recorded as failed and
+  :class:`WorkersLost` stops the batch (``--resume`` continues it), instead of waiting forever.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from typing import Any, Callable, Iterable, Iterator, Protocol
 
 import threadpoolctl
 
-from racebench.errors import InputError
+from racebench.errors import InputError, RacebenchError
 from racebench.harness.planning import RunSpec
 from racebench.harness.plugins import Registry
 from racebench.harness.records import RunRecord
@@ -33,6 +35,22 @@ OnLost = Callable[[RunSpec, str], RunRecord]
 """Records a run whose worker died, with the reason (the runner writes it as failed)."""
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VECLIB_MAXIMUM_THREADS",
                     "NUMEXPR_NUM_THREADS")
+
+
+POLL_S = 1.0
+"""How often a dask driver that waits for its runs checks that it still has workers [s]."""
+
+
+class ExecutorStopped(RacebenchError):
+    """The executor cannot go on; the runs done are kept (the CLI prints the ``--resume`` line)."""
+
+
+class WorkersLost(ExecutorStopped):
+    """No worker is left and none can come back; the runs not done were recorded as failed."""
+
+
+class ClusterStartFailed(ExecutorStopped):
+    """The local cluster did not start (a worker process died while starting)."""
 
 
 class Executor(Protocol):
@@ -106,39 +124,62 @@ def limit_threads(threads: int) -> None:
 
 
 class DaskExecutor:
-    """Runs on a dask.distributed cluster; ``client_factory`` returns (client, closer)."""
+    """Runs on a dask.distributed cluster.
 
-    def __init__(self, name: str, client_factory: Callable[[], tuple[Any, Callable[[], None]]],
-                 workers: int, threads_per_worker: int = 1):
+    ``client_factory`` returns (client, closer) or (client, closer, revivable): ``revivable()``
+    says whether workers that are gone can still come (back), as a local cluster's nannies
+    restart them. Without it they always can (an external scheduler, queued SLURM jobs).
+    """
+
+    def __init__(self, name: str, client_factory: Callable[[], tuple], workers: int, threads_per_worker: int = 1):
         self.name, self.client_factory = name, client_factory
         self.workers, self.threads_per_worker = workers, threads_per_worker
 
     def map(self, job: Job, specs: Iterable[RunSpec], on_start: OnStart | None = None,
             on_lost: OnLost | None = None) -> Iterator[RunRecord]:
-        from distributed import as_completed
+        from distributed import wait
         from distributed.scheduler import KilledWorker
 
         specs = list(specs)
         if not specs:
             return
-        client, close = self.client_factory()
+        client, close, *rest = self.client_factory()
+        revivable = (rest[0] if rest else None) or (lambda: True)
         try:
             work = LimitedJob(job, self.threads_per_worker)
-            futures = {client.submit(work, spec, key=f"racebench-run-{spec.key}", pure=False): spec for spec in specs}
+            pending = {client.submit(work, spec, key=f"racebench-run-{spec.key}", pure=False): spec for spec in specs}
             if on_start:
                 on_start(specs[0])
-            for future in as_completed(futures):
-                spec = futures.pop(future)
+            while pending:
                 try:
-                    record = future.result()
-                except KilledWorker:
-                    if on_lost is None:
-                        raise
-                    record = on_lost(spec, "the worker process died during the run (dask KilledWorker)")
-                future.release()  # nothing of a finished run stays on a worker to be lost or recomputed
-                yield record
+                    done = wait(list(pending), timeout=POLL_S, return_when="FIRST_COMPLETED").done
+                except TimeoutError:
+                    if not client.nthreads() and not revivable():
+                        yield from self._give_up(pending, on_lost)
+                    continue
+                for future in done:
+                    spec = pending.pop(future)
+                    try:
+                        record = future.result()
+                    except KilledWorker:
+                        if on_lost is None:
+                            raise
+                        record = on_lost(spec, "the worker process died during the run (dask KilledWorker)")
+                    future.release()  # nothing of a finished run stays on a worker to be lost or recomputed
+                    yield record
         finally:
             close()
+
+    def _give_up(self, pending: dict, on_lost: OnLost | None) -> Iterator[RunRecord]:
+        """Record the runs not done as failed, then raise :class:`WorkersLost`."""
+        reason = (f"no {self.name} dask worker is left and none can be started again "
+                  f"(the worker processes died and their nannies gave up)")
+        for future, spec in list(pending.items()):
+            future.cancel()
+            if on_lost is not None:
+                yield on_lost(spec, f"not finished: {reason}")
+        pending.clear()
+        raise WorkersLost(reason)
 
 
 def local_dask(workers: int, threads_per_worker: int = 1, retries: int = 1) -> DaskExecutor:
@@ -153,12 +194,26 @@ def local_dask(workers: int, threads_per_worker: int = 1, retries: int = 1) -> D
         with dask.config.set({"distributed.scheduler.allowed-failures": retries,
                               "distributed.scheduler.worker-saturation": 1.0,
                               "distributed.nanny.pre-spawn-environ": {"MALLOC_TRIM_THRESHOLD_": 65536}}):
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, env=thread_environment(threads_per_worker))
+            try:
+                # no dashboard; its HTTP server on any free port (8787 taken: a warning, not an error)
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, scheduler_kwargs={"dashboard_address": ":0"},
+                                       env=thread_environment(threads_per_worker))
+            except Exception as exc:  # "Nanny failed to start.": a worker process died while starting
+                raise ClusterStartFailed(
+                    f"--workers {workers}: the local dask cluster did not start ({type(exc).__name__}: {exc}): "
+                    f"a worker process died while starting (killed, or out of memory)") from None
         client = Client(cluster)
-        return client, lambda: (client.close(), cluster.close())
+        return client, lambda: (client.close(), cluster.close()), lambda: nannies_alive(cluster)
 
     return DaskExecutor("local", factory, workers, threads_per_worker)
+
+
+def nannies_alive(cluster) -> bool:
+    """Whether a nanny of a local cluster can still (re)start a worker: a nanny restarts a dead
+    worker process, and gives up (closes, and leaves ``cluster.workers``) when a restart fails."""
+    return any(getattr(n.status, "name", "") in ("init", "created", "starting", "running", "paused")
+               for n in cluster.workers.values())
 
 
 def remote_dask(scheduler: str, threads_per_worker: int = 1) -> DaskExecutor:
@@ -214,6 +269,6 @@ def slurm_dask(settings: dict[str, str], threads_per_worker: int = 1) -> DaskExe
 
         cluster.scale(jobs=jobs)
         client = Client(cluster)
-        return client, lambda: (client.close(), cluster.close())
+        return client, lambda: (client.close(), cluster.close())  # queued jobs may start at any time: wait
 
     return DaskExecutor("slurm", factory, jobs * processes, threads_per_worker)

@@ -8,12 +8,13 @@ import sys
 import pandas as pd
 import pytest
 
-from racebench.harness.executors import THREAD_VARIABLES, DaskExecutor, local_dask
+from racebench.harness.executors import THREAD_VARIABLES, DaskExecutor, WorkersLost, local_dask
 from racebench.harness.planning import TrackResolver, plan_runs
 from racebench.harness.plugins import PLUGINS_ENV, load_registry
 from racebench.harness.results import ResultStore
 from racebench.harness.runner import run_plan
 from tests.harness.crash_plugin import MARKER_ENV
+from tests.harness.die_on_start import DIE_ENV, PRELOAD
 
 TRACKS = "builtin:hairpin,builtin:chicane,builtin:sweepers"
 TIMING = ("init_time_s", "solve_time_s", "total_time_s", "timestamp", "time_solve_s", "time_qss_s", "time_qp_s",
@@ -28,7 +29,7 @@ def cluster(tmp_path_factory):
     marker = tmp_path_factory.mktemp("crash") / "deaths"
     marker.write_text("0")
     mp.setenv(MARKER_ENV, str(marker))  # workers inherit it: how often the crash solver dies
-    client, close = local_dask(2, retries=1).client_factory()
+    client, close, _ = local_dask(2, retries=1).client_factory()
     yield DaskExecutor("local", lambda: (client, lambda: None), workers=2), marker
     close()
     mp.undo()
@@ -125,10 +126,55 @@ def test_starting_a_local_cluster_leaves_the_drivers_thread_settings_alone(monke
     """Workers get their caps; the driver's own sequential runs keep the threads they had."""
     for name in THREAD_VARIABLES:
         monkeypatch.delenv(name, raising=False)
-    client, close = local_dask(1, threads_per_worker=1).client_factory()
+    client, close, _ = local_dask(1, threads_per_worker=1).client_factory()
     try:
         seen = client.run(lambda: os.environ.get("OPENBLAS_NUM_THREADS"))
     finally:
         close()
     assert list(seen.values()) == ["1"]
     assert [name for name in THREAD_VARIABLES if name in os.environ] == []
+
+
+
+def test_a_driver_with_no_worker_left_stops_and_records_the_runs_not_done(tmp_path, monkeypatch):
+    """Issue 22's hang: a worker dies mid-run and its restart dies too, so no worker is left and
+    its nanny gives up. The driver records the runs not done as failed and raises, never waits."""
+    import dask
+    import distributed  # noqa: F401  (its config defaults must exist before the preload is set over them)
+
+    monkeypatch.setenv(PLUGINS_ENV, "tests.harness.crash_plugin")
+    marker = tmp_path / "deaths"
+    marker.write_text("1")
+    monkeypatch.setenv(MARKER_ENV, str(marker))  # the crash solver kills its worker on the chicane
+    monkeypatch.setenv(DIE_ENV, str(tmp_path / "started"))  # and the nanny's restart dies while starting
+    # the cluster drops a worker that stays lost this long (default 15 s): then no worker can come back
+    with dask.config.set({"distributed.worker.preload": [PRELOAD], "distributed.deploy.lost-worker-timeout": "1s"}):
+        client, close, alive = local_dask(1, retries=1).client_factory()
+        try:
+            executor = DaskExecutor("local", lambda: (client, lambda: None, alive), workers=1)
+            with pytest.raises(WorkersLost, match="no local dask worker is left and none can be started again"):
+                run(tmp_path, "lost", "crash", executor, inits="cl")
+            assert not alive() and not client.nthreads()
+        finally:
+            close()
+    rows = {r["track"]: r for r in ResultStore(tmp_path / "lost").rows()}
+    assert len(rows) == 3 and marker.read_text() == "0"
+    assert rows["builtin:chicane"]["status"] == "failed"
+    assert rows["builtin:chicane"]["message"].startswith("not finished: no local dask worker is left")
+    assert all(r["status"] == "ok" or r["message"].startswith("not finished") for r in rows.values())
+    assert not list((tmp_path / "lost" / "claims").glob("*"))
+    assert len(pd.read_parquet(ResultStore(tmp_path / "lost").table_path)) == 3
+
+
+def test_a_worker_dying_while_the_local_cluster_starts_is_one_error_line(tmp_path):
+    """``RuntimeError: Nanny failed to start.`` (rc 1, a traceback) becomes one ``error:`` line
+    that says what happened and how to continue, exit 1."""
+    env = {**os.environ, DIE_ENV: "always", "DASK_DISTRIBUTED__WORKER__PRELOAD": f'["{PRELOAD}"]'}
+    proc = subprocess.run([sys.executable, "-m", "racebench.harness.cli", "run", "--init", "cl", "--track",
+                           "builtin:hairpin", "--executor", "local", "--workers", "1", "--out", str(tmp_path), "--name", "s"],
+                          env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1
+    assert proc.stderr.strip().splitlines() == [
+        "error: --workers 1: the local dask cluster did not start (RuntimeError: Nanny failed to start.): "
+        f"a worker process died while starting (killed, or out of memory); 0 of 1 runs are done and kept in "
+        f"{tmp_path / 's'}; continue with: bench run --resume --out {tmp_path} --name s"]
