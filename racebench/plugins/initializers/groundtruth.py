@@ -7,7 +7,6 @@ with a reason, not failed.
 """
 
 from racebench import hookimpl
-from racebench.dataset.build import BuildOptions, build_and_write
 from racebench.dataset.files import read_dataset
 from racebench.errors import RacebenchError
 from racebench.harness.progress import Steps
@@ -43,6 +42,8 @@ def racebench_initializers():
 
 @hookimpl
 def racebench_before_runs(tracks, initializers, registry, console):
+    from racebench.dataset.build import BuildOptions, build_and_write  # scipy, pandas: only to build
+
     source = registry.telemetry_sources.get(SOURCE)
     location = source.default_location() if source is not None and "gt" in initializers else None
     if not location:
