@@ -32,7 +32,6 @@ class MintimeSolver:
     def solve(self, seed: Raceline, vehicle: Vehicle, options: dict) -> SolverResult:
         from racebench.mintime.diagnose import SUCCESS, failure_message
         from racebench.mintime.nlp import CasadiError  # CasADi: imported by the first solve
-        from racebench.mintime.solve import solve_mintime
         from racebench.mintime.verify import verify_solution
 
         t0 = time.perf_counter()
@@ -71,10 +70,11 @@ class MintimeSolver:
                             solver_status=sol.return_status, iterations=iterations,
                             timings_s=timings, metrics=metrics, history=sol.history)
 
-
     @staticmethod
     def _solve(seed: Raceline, vehicle: Vehicle, cfg):
         """The solve, with IPOPT's iterations shown when ``progress`` asks for them."""
+        from racebench.mintime.solve import solve_mintime
+
         if not cfg.progress:
             return solve_mintime(seed, vehicle, cfg)
         with iteration_line(f"mintime {seed.track.name}", cfg.progress) as report:
