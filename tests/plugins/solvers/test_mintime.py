@@ -205,7 +205,7 @@ def test_cl_mc_and_expert_seeds_reach_the_same_lap_time(tum_racecar, tmp_path, m
     for name in ("cl", "mc", "gt"):
         init = reg.initializers[name]
         assert init.skip_reason(track, tum_racecar) is None, name
-        result = SOLVER.solve(init.generate(track, tum_racecar, resolve(init)), tum_racecar, resolve(SOLVER, {"step_m": "18", "verify": "false"}))
+        result = SOLVER.solve(init.generate(track, tum_racecar, resolve(init)), tum_racecar, resolve(SOLVER, {"step_m": "24", "verify": "false"}))
         assert result.status == "ok", (name, result.message)
         laps[name], iterations[name] = result.raceline.lap_time_s, result.iterations
     assert max(laps.values()) < 1.005 * min(laps.values()), laps
