@@ -190,10 +190,14 @@ def local_dask(workers: int, threads_per_worker: int = 1, retries: int = 1) -> D
 
         # one run per worker at a time (saturation 1): a dying worker takes only its own run with it.
         # The thread caps go to the workers through ``env``; dask's default pre-spawn environment
-        # would also write them into this (the driver's) os.environ, on every worker (re)start.
+        # would also write them into this (the driver's) os.environ, on every worker (re)start, and
+        # its MALLOC_TRIM_THRESHOLD_=65536 makes glibc unmap every large numpy array on free: the
+        # page faults slowed short mincurv runs on two workers (docs/distributed.md). The
+        # statistical profiler (a stack sample every 10 ms) is off: nobody reads it here.
         with dask.config.set({"distributed.scheduler.allowed-failures": retries,
                               "distributed.scheduler.worker-saturation": 1.0,
-                              "distributed.nanny.pre-spawn-environ": {"MALLOC_TRIM_THRESHOLD_": 65536}}):
+                              "distributed.nanny.pre-spawn-environ": {},
+                              "distributed.worker.profile.enabled": False}):
             try:
                 # no dashboard; its HTTP server on any free port (8787 taken: a warning, not an error)
                 cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
