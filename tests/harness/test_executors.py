@@ -4,6 +4,7 @@ import ast
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -169,10 +170,12 @@ def test_a_driver_with_no_worker_left_stops_and_records_the_runs_not_done(tmp_pa
 def test_a_worker_dying_while_the_local_cluster_starts_is_one_error_line(tmp_path):
     """``RuntimeError: Nanny failed to start.`` (rc 1, a traceback) becomes one ``error:`` line
     that says what happened and how to continue, exit 1."""
-    env = {**os.environ, DIE_ENV: "always", "DASK_DISTRIBUTED__WORKER__PRELOAD": f'["{PRELOAD}"]'}
+    root = Path(__file__).resolve().parents[2]  # the preload module is found from the checkout's root
+    env = {**os.environ, DIE_ENV: "always", "DASK_DISTRIBUTED__WORKER__PRELOAD": f'["{PRELOAD}"]',
+           "PYTHONPATH": os.pathsep.join(filter(None, [str(root), os.environ.get("PYTHONPATH", "")]))}
     proc = subprocess.run([sys.executable, "-m", "racebench.harness.cli", "run", "--init", "cl", "--track",
-                           "builtin:hairpin", "--executor", "local", "--workers", "1", "--out", str(tmp_path), "--name", "s"],
-                          env=env, capture_output=True, text=True, timeout=120)
+                           "builtin:hairpin", "--executor", "local", "--workers", "1", "--out", str(tmp_path),
+                           "--name", "s"], cwd=root, env=env, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 1
     assert proc.stderr.strip().splitlines() == [
         "error: --workers 1: the local dask cluster did not start (RuntimeError: Nanny failed to start.): "
