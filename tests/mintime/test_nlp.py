@@ -74,6 +74,11 @@ def test_ctrl_c_in_a_watched_solve_stops_ipopt_and_interrupts(tum_racecar):
         if i == 2:
             signal.raise_signal(signal.SIGINT)
 
-    with pytest.raises(KeyboardInterrupt):
-        tr.solve(tr.pack(init.x, init.u, init.xc, init.gamma_c), on_iteration=on_iteration)
-    assert seen == [0, 1, 2] and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # Python's own Ctrl-C handler, as in a bench process (a pytest-xdist worker may run with another)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            tr.solve(tr.pack(init.x, init.u, init.xc, init.gamma_c), on_iteration=on_iteration)
+        assert seen == [0, 1, 2] and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
