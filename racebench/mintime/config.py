@@ -18,6 +18,7 @@ from racebench.vehicle import Vehicle
 SEEDS = ("geometry", "full")
 SCALINGS = ("vehicle", "tum", "none")
 BUILDS = ("mapped", "sx", "mx")
+COMPILES = ("auto", "on", "off")
 
 def _check_ipopt(name: str, value, where: str):
     """An ``ipopt.<name>`` value checked by IPOPT's own option list (CasADi imported only then)."""
@@ -34,6 +35,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("coarse_step_m", float, 0.0, "solve first on this coarser step and warm-start the real grid from it (0 = off)", low=0),
     Option("path_points", str, "all", "where power, friction circle and load transfer are enforced: end (of each interval, as the reference) or all (also at every collocation point)", choices=("end", "all")),
     Option("build", str, "mapped", "how derivatives are built: mapped (per-interval SX derivatives mapped), sx (expand the whole NLP), mx", choices=BUILDS),
+    Option("compile", str, "auto", "compiled derivatives (build=mapped): auto/on generate the interval functions to C and compile them with the system C compiler (cached; CasADi's virtual machine with a notice where none runs), off keeps the virtual machine", choices=COMPILES),
     Option("scaling", str, "vehicle", "variable scaling: vehicle (from the vehicle's limits), tum (the reference's constants) or none", choices=SCALINGS),
     Option("tol", float, 1e-7, "IPOPT convergence tolerance", low=0, low_open=True),
     Option("mu_strategy", str, "monotone", "IPOPT barrier strategy: monotone or adaptive", choices=("monotone", "adaptive")),
@@ -63,6 +65,7 @@ class MintimeConfig:
     max_time_s: float = math.inf
     coarse_step_m: float = 0.0
     build: str = "mapped"
+    compile: str = "auto"
     path_points: str = "all"
     scaling: str = "vehicle"
     tol: float = 1e-7

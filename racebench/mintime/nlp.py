@@ -46,6 +46,11 @@ from racebench.vehicle import G_MPS2, Vehicle
 PEDAL_OVERLAP = 1.4e-4
 """Allowed F_drive·F_brake / (F_drive,max·F_brake,max): the reference's 20 000 N² for its car."""
 
+COMPILE_MIN_INTERVALS = 300
+"""``compile=auto`` compiles from this many intervals on: a cold compile costs about 5 s, the
+compiled evaluations save about 0.15 ms per interval and iteration (docs/mintime.md), so at
+~100 iterations the first run breaks even near 300 intervals; a cached build costs nothing."""
+
 
 class CasadiError(RacebenchError):
     """CasADi refused the problem or IPOPT crashed; the message is CasADi's last line."""
@@ -355,7 +360,13 @@ class Transcription:
         self._bounds(n_lo, n_hi)
         params = np.vstack([self.grid.kappa_colloc().T, trk.kappa_radpm[None, :]])
         mapped = build_mapped_nlp(self._local_function(), self.local_index(), params, self.n_vars,
-                                  (np.arange(len(lin_cols)), lin_cols))
+                                  (np.arange(len(lin_cols)), lin_cols),
+                                  compile=self.compiles())
+        self.mapped = mapped
+        self.compiled = mapped.compiled
+        """The compiled interval functions (None: CasADi's virtual machine)."""
+        self.compile_time_s = self.compiled.time_s if self.compiled else 0.0
+        """Generating, compiling (or loading from the cache) the library: part of the build."""
         w = mapped.w
         f, g = mapped.f_and_g
         blk = ca.reshape(w, self.BLOCK, n)
@@ -376,6 +387,13 @@ class Transcription:
         self._solvers: dict[str, ca.Function] = {}
         self._callback: IterationCallback | None = None
         self.solver = self.solver_with({})
+
+    def compiles(self) -> bool:
+        """Whether to compile the interval functions: ``on``, or ``auto`` on a grid of at least
+        :data:`COMPILE_MIN_INTERVALS` (below it a first compile costs more than it saves)."""
+        if self.cfg.build != "mapped" or self.cfg.compile == "off":
+            return False
+        return self.cfg.compile == "on" or self.grid.n >= COMPILE_MIN_INTERVALS
 
     def solver_with(self, ipopt: dict, watched: bool = False) -> ca.Function:
         """The IPOPT solver of this NLP with ``ipopt`` over the configured options (built once per

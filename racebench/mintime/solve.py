@@ -83,7 +83,7 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
                   on_iteration: OnIteration | None = None) -> MintimeRun:
     """Solve on ``cfg.step_m`` from ``seed`` (through a coarse pass when ``cfg.coarse_step_m``);
     ``on_iteration`` is told of every IPOPT iteration of every pass (display only)."""
-    timings = {"build": 0.0, "seed": 0.0, "ipopt": 0.0, "function_evals": 0.0}
+    timings = {"build": 0.0, "compile": 0.0, "seed": 0.0, "ipopt": 0.0, "function_evals": 0.0}
     coarse_sol = None
     warm: InitialPoint | None = None
     if cfg.coarse_step_m:
@@ -91,6 +91,7 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
         ccfg = cfg.with_step(cfg.coarse_step_m)
         ctr = Transcription(ctrack, vehicle, ccfg)
         timings["build"] += ctr.build_time_s
+        timings["compile"] += ctr.compile_time_s
         t0 = time.perf_counter()
         cinit = initial_point(ctr, seed_on(ctrack, seed), ccfg)
         timings["seed"] += time.perf_counter() - t0
@@ -108,6 +109,7 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
         fine_cfg = cfg.warm_config()
     tr = Transcription(track, vehicle, fine_cfg)
     timings["build"] += tr.build_time_s
+    timings["compile"] += tr.compile_time_s
     t0 = time.perf_counter()
     line = seed_on(track, seed)
     init = warm if warm is not None else initial_point(tr, line, cfg)

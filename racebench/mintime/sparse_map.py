@@ -19,6 +19,8 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sps
 
+from racebench.mintime.codegen import CompiledFunctions, compile_functions
+
 
 @dataclass
 class MappedNlp:
@@ -29,6 +31,8 @@ class MappedNlp:
     grad_f: ca.Function
     jac_g: ca.Function
     hess_lag: ca.Function
+    compiled: CompiledFunctions | None = None
+    """The compiled local functions (None: CasADi's virtual machine evaluates them)."""
 
 
 def _sparse_dm(rows, cols, vals, shape) -> ca.DM:
@@ -39,12 +43,15 @@ def _sparse_dm(rows, cols, vals, shape) -> ca.DM:
 
 
 def build_mapped_nlp(local: ca.Function, idx: np.ndarray, params: np.ndarray, n_vars: int,
-                     linear_rows: tuple[np.ndarray, np.ndarray] | None = None) -> MappedNlp:
+                     linear_rows: tuple[np.ndarray, np.ndarray] | None = None,
+                     compile: bool = False) -> MappedNlp:
     """Assemble the NLP of ``local(z, p) -> (g_k, f_k)`` over intervals k.
 
     ``idx``: (N, nz) global indices of z_k (distinct within a row); ``params``: (np, N);
     ``linear_rows``: optional (row_of_entry, col_of_entry) of extra rows g = w[col] (one entry
-    per row, rows numbered 0.. after the interval rows).
+    per row, rows numbered 0.. after the interval rows); ``compile``: the local functions
+    generated to C and compiled (:mod:`racebench.mintime.codegen`; the virtual machine when no
+    compiler runs), the mapping and scattering around them stay CasADi's.
     """
     n, nz = idx.shape
     z = ca.SX.sym("z", nz)
@@ -66,6 +73,10 @@ def build_mapped_nlp(local: ca.Function, idx: np.ndarray, params: np.ndarray, n_
     jac_fn = ca.Function("jac_local", [z, p], [g_loc, ca.vertcat(*jac.nonzeros())], cse)
     grad_fn = ca.Function("grad_local", [z, p], [grad], cse)
     hess_fn = ca.Function("hess_local", [z, p, sigma, lam], [h_nz], cse)
+    compiled = compile_functions([g_fn, f_fn, jac_fn, grad_fn, hess_fn], ("g_local", "f_local")) if compile else None
+    if compiled is not None:
+        c = compiled.functions
+        g_fn, f_fn, jac_fn, grad_fn, hess_fn = (c[k] for k in ("g_local", "f_local", "jac_local", "grad_local", "hess_local"))
 
     w = ca.MX.sym("w", n_vars)
     Z = _gather(w, idx)
@@ -130,7 +141,7 @@ def build_mapped_nlp(local: ca.Function, idx: np.ndarray, params: np.ndarray, n_
     hnz = ca.mtimes(A_h, ca.vec(HNZ))
     hess_lag = ca.Function("nlp_hess_l", [w, ca.MX.sym("p", 0), lam_f, lam_g], [ca.MX(sp_h, hnz)],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-    return MappedNlp(f_and_g=(f, g), w=w, grad_f=grad_f, jac_g=jac_g, hess_lag=hess_lag)
+    return MappedNlp(f_and_g=(f, g), w=w, grad_f=grad_f, jac_g=jac_g, hess_lag=hess_lag, compiled=compiled)
 
 
 def _gather(w: ca.MX, idx: np.ndarray) -> ca.MX:

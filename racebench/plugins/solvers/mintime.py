@@ -49,6 +49,7 @@ class MintimeSolver:
             "objective": sol.objective, "last_iterate_lap_time_s": sol.lap_time_s,
             "initial_violation": run.initial_violation, "start_mu_init": run.start_mu_init,
             "start_fallback_iterations": float(run.fallback_iterations),
+            "compiled": float(tr.compiled is not None),
         }
         if run.coarse is not None:
             metrics["coarse_iterations"] = float(run.coarse.iterations)
