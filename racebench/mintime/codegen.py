@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import platform
 import shlex
 import shutil
 import subprocess
@@ -43,7 +44,8 @@ class CompilerNotice(Notice):
 
 @dataclass(frozen=True)
 class Compiler:
-    """A C compiler that runs: its command line and its ``--version`` text (part of the key)."""
+    """A C compiler that runs: its command line and its ``--version`` text with its target
+    (``-dumpmachine``): part of the library's key."""
 
     command: tuple[str, ...]
     version: str
@@ -81,7 +83,10 @@ def _probe(command: tuple[str, ...], label: str) -> tuple[Compiler | None, str]:
         return None, f"the C compiler {label} does not run ({exc.__class__.__name__}: {exc})"
     if out.returncode != 0:
         return None, f"the C compiler {label} does not run ('--version' exited {out.returncode})"
-    return Compiler(command, out.stdout.strip()), ""
+    # the target too: a cache shared by machines of another architecture must not match
+    target = subprocess.run([*command, "-dumpmachine"], capture_output=True, text=True, timeout=30)
+    machine = target.stdout.strip() if target.returncode == 0 else platform.machine()
+    return Compiler(command, f"{out.stdout.strip()}\ntarget {machine}"), ""
 
 
 def library_key(source: str, compiler: Compiler, flags: tuple[str, ...] = CFLAGS) -> str:

@@ -79,3 +79,11 @@ def test_auto_compiles_large_grids_only(tum_racecar):
     """Below COMPILE_MIN_INTERVALS a first compile costs more than it saves: auto keeps the VM."""
     tr = transcription(tum_racecar, "auto")
     assert tr.grid.n < 300 and tr.compiled is None and not cache_folder().exists()
+
+
+def test_no_compiler_on_path_is_named(monkeypatch, tmp_path):
+    from racebench.mintime.codegen import find_compiler
+
+    monkeypatch.delenv("CC", raising=False)
+    monkeypatch.setenv("PATH", str(tmp_path))
+    assert find_compiler() == (None, "no C compiler (cc, gcc) on PATH and CC is not set")
