@@ -87,3 +87,22 @@ def test_no_compiler_on_path_is_named(monkeypatch, tmp_path):
     monkeypatch.delenv("CC", raising=False)
     monkeypatch.setenv("PATH", str(tmp_path))
     assert find_compiler() == (None, "no C compiler (cc, gcc) on PATH and CC is not set")
+
+
+def test_builds_at_once_leave_one_working_library():
+    """Four builders of one library at once (temp name + rename): each loads a library that
+    computes the function, and the cache holds exactly that library, no partial file."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import casadi as ca
+
+    from racebench.mintime.codegen import compile_functions
+
+    x = ca.SX.sym("x", 2)
+    fn = ca.Function("tiny", [x], [ca.sin(x[0]) * x[1]])
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(lambda _: compile_functions([fn]), range(4)))
+    assert len({r.library for r in results}) == 1
+    for r in results:
+        assert float(r.functions["tiny"]([0.5, 3.0])) == pytest.approx(np.sin(0.5) * 3.0, rel=1e-15)
+    assert [p.name for p in cache_folder().iterdir()] == [results[0].library.name]
