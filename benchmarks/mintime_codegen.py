@@ -1,8 +1,8 @@
 """Compiled derivatives against CasADi's virtual machine, whole runs on one machine in one sitting.
 
-    python benchmarks/mintime_codegen.py [--track Spielberg] [--step 3] [--out results/bench/codegen.json]
+    python benchmarks/mintime_codegen.py [--track Spielberg] [--step 3] [--vehicle tum-racecar] [--out FILE]
 
-Three whole runs (track import → CSV export; tum-racecar, centerline seed): ``compile=off``;
+Three whole runs (track import → CSV export; centerline seed): ``compile=off``;
 ``compile=on`` in an empty cache (the first run on a machine pays the C compile); ``compile=on``
 again (the library comes from the cache). Prints a markdown table (pasted into docs/mintime.md)
 with the load average, and writes the rows as JSON.
@@ -29,13 +29,14 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--track", default="Spielberg")
     ap.add_argument("--step", type=float, default=3.0)
+    ap.add_argument("--vehicle", default="tum-racecar", help="tum-racecar (reference comparison) or f1 (the study's car)")
     ap.add_argument("--out", type=Path, default=Path("results/bench/mintime_codegen.json"))
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory(prefix="racebench-codegen-bench-") as cache:
         os.environ["RACEBENCH_CACHE"] = cache  # empty: the first compiled run builds
         for label, mode, _cold in RUNS:
-            row = timed_run(args.track, "tum-racecar", {"step_m": args.step, "compile": mode})
+            row = timed_run(args.track, args.vehicle, {"step_m": args.step, "compile": mode})
             row["config"] = label
             rows.append(row)
             print(f"{label}: {row['iterations']} it, build {row['build_s']:.2f} s (compile {row['compile_s']:.2f} s), "
