@@ -108,8 +108,9 @@ def compile_functions(functions: list, jacobians: tuple[str, ...] = (),
                       label: str = "mintime") -> CompiledFunctions | None:
     """``functions`` (CasADi Functions) compiled into one shared library and loaded back with
     ``casadi.external``, those named in ``jacobians`` with their Jacobian (so that CasADi can
-    differentiate them where it asks, e.g. nlpsol's own set-up); ``None`` (after one :class:`CompilerNotice`) when no compiler runs or
-    the compile fails."""
+    differentiate them where it asks, e.g. nlpsol's own set-up). ``None``, after one
+    :class:`CompilerNotice`, when no compiler runs, the compile fails or the cache is not
+    writable."""
     import casadi as ca
 
     t0 = time.perf_counter()
@@ -128,10 +129,13 @@ def compile_functions(functions: list, jacobians: tuple[str, ...] = (),
     library = cache_folder() / f"{library_key(source, compiler)}.so"
     built = not library.exists()
     if built:
-        error = _build(source, library, compiler)
+        try:
+            error = _build(source, library, compiler)
+        except OSError as exc:  # a cache folder that cannot be written, a compiler gone since
+            error = f"{exc.__class__.__name__}: {exc}"
         if error:
-            warnings.warn(f"{label}: the C compiler failed ({error}); CasADi's virtual machine "
-                          "evaluates the derivatives instead", CompilerNotice, stacklevel=2)
+            warnings.warn(f"{label}: building the compiled derivatives failed ({error}); CasADi's "
+                          "virtual machine evaluates them instead", CompilerNotice, stacklevel=2)
             return None
     loaded = {fn.name(): ca.external(fn.name(), str(library)) for fn in functions}
     return CompiledFunctions(loaded, library, built, time.perf_counter() - t0)

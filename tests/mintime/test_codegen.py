@@ -106,3 +106,20 @@ def test_builds_at_once_leave_one_working_library():
     for r in results:
         assert float(r.functions["tiny"]([0.5, 3.0])) == pytest.approx(np.sin(0.5) * 3.0, rel=1e-15)
     assert [p.name for p in cache_folder().iterdir()] == [results[0].library.name]
+
+
+def test_a_failing_compile_gives_a_notice_and_leaves_no_file(monkeypatch, tmp_path):
+    """A compiler that answers --version but fails to compile: the notice names its error line."""
+    import casadi as ca
+
+    from racebench.mintime.codegen import compile_functions
+
+    cc = tmp_path / "badcc"
+    cc.write_text('#!/bin/sh\n[ "$1" = --version ] && { echo badcc 1.0; exit 0; }\n'
+                  'echo "badcc: fatal error: no space left" >&2; exit 1\n')
+    cc.chmod(0o755)
+    monkeypatch.setenv("CC", str(cc))
+    x = ca.SX.sym("x")
+    with pytest.warns(CompilerNotice, match=r"failed \(badcc: fatal error: no space left\)"):
+        assert compile_functions([ca.Function("tiny", [x], [2 * x])]) is None
+    assert list(cache_folder().iterdir()) == []
