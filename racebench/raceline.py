@@ -108,6 +108,8 @@ class Raceline:
 
 
 def lap_time_from_speed(ds_m: np.ndarray, v_mps: np.ndarray) -> float:
-    """Σ ds_i / mean(v_i, v_{i+1}) around the closed lap."""
+    """Σ ds_i / mean(v_i, v_{i+1}) around the closed lap; inf where the car stands still (a lap
+    the runner records as failed, with the reason)."""
     v_next = np.roll(v_mps, -1)
-    return float(np.sum(2.0 * ds_m / (v_mps + v_next)))
+    with np.errstate(divide="ignore"):
+        return float(np.sum(2.0 * ds_m / (v_mps + v_next)))

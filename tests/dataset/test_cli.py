@@ -1,7 +1,6 @@
 """``bench dataset build`` / ``show`` on a real circuit of the shared race telemetry."""
 
 import json
-from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -32,14 +31,13 @@ def test_build_writes_files_and_prints_the_quality_table(built):
     assert "study Table I" in (out / "quality.md").read_text()
 
 
-def test_show_writes_a_png_into_results_not_into_the_dataset(built, syn, tmp_path):
+def test_show_writes_a_png_into_results_not_into_the_dataset(built, syn, tmp_path, monkeypatch):
     _, out = built
-    runner = CliRunner()
-    with runner.isolated_filesystem(temp_dir=tmp_path):
-        result = runner.invoke(main, ["dataset", "show", "Spielberg", "--dir", str(out)],
-                               env={"RACEBENCH_DATA": str(syn.DATA)})
-        assert result.exit_code == 0, result.output
-        assert Path("results/dataset-Spielberg.png").read_bytes()[:4] == b"\x89PNG"
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["dataset", "show", "Spielberg", "--dir", str(out)],
+                                env={"RACEBENCH_DATA": str(syn.DATA)})
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "results" / "dataset-Spielberg.png").read_bytes()[:4] == b"\x89PNG"
     assert not list(out.glob("*.png"))
 
 
