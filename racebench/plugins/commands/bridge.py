@@ -234,7 +234,8 @@ def lap_table(laps: list[LapResult]) -> Table:
 @click.option("--key", default=None, help="Key expression of the line (default: racebench/<vehicle>/raceline).")
 @click.option("--vehicle", default="roboracer", show_default=True,
               help="Vehicle of the simulated car (name or TOML); also names the default key.")
-@click.option("--laps", type=click.IntRange(1), default=10, show_default=True)
+@click.option("--laps", type=click.IntRange(1), default=10, show_default=True,
+              help="Laps to drive; fewer driven (the car left the line or stopped) exits 1.")
 @click.option("--speed-scale", type=float, default=1.0, show_default=True, help="Multiplies the line's speeds.")
 @click.option("--realtime", "realtime_factor", type=float, default=None,
               help="Pace the simulation against the wall clock (1.0: real time); default: as fast as it runs.")

@@ -59,16 +59,19 @@ def _check_stride(stride: int, tracks: dict) -> None:
 
 
 @click.command("train")
-@click.option("--variant", type=click.Choice(VARIANTS + ("both",)), default="both", show_default=True)
+@click.option("--variant", type=click.Choice(VARIANTS + ("both",)), default="both", show_default=True,
+              help="the model variant to train (docs/f1nn.md); both: each of them")
 @click.option("--history", type=click.IntRange(1), default=DEFAULTS.history, show_default=True,
               help=f"history window [2 m samples] (at most {limits.MAX_F1NN_WINDOW}, as --future and --target)")
 @click.option("--future", type=click.IntRange(1), default=DEFAULTS.future, show_default=True, help="future window [samples]")
 @click.option("--target", type=click.IntRange(1), default=DEFAULTS.target, show_default=True, help="target window T ≤ future [samples]")
-@click.option("--epochs", type=click.IntRange(1), default=DEFAULTS.epochs, show_default=True)
+@click.option("--epochs", type=click.IntRange(1), default=DEFAULTS.epochs, show_default=True,
+              help="passes over the training windows")
 @click.option("--stride", type=click.IntRange(1), default=DEFAULTS.stride, show_default=True, help="training windows every N samples")
 @click.option("--augment", default=",".join(DEFAULTS.augment) or "none", show_default=True, help="none, mirror, reverse or mirror,reverse")
 @click.option("--noise", "history_noise_m", type=click.FloatRange(0), default=DEFAULTS.history_noise_m, show_default=True, help="history line noise [m]")
-@click.option("--seed", type=int, default=DEFAULTS.seed, show_default=True)
+@click.option("--seed", type=int, default=DEFAULTS.seed, show_default=True,
+              help="random seed of the initial weights and the shuffling")
 @click.option("--fold", "folds", type=int, multiple=True, help="train only these folds (default: all)")
 @click.option("--no-all-tracks", is_flag=True, help="skip the all-tracks model")
 @click.option("--dataset", "dataset_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
