@@ -64,6 +64,12 @@ def printable(text: str) -> str:
     return _CONTROL.sub(lambda m: f"\\x{ord(m.group()):02x}", text)
 
 
+def error_exit(message: str, code: int) -> None:
+    """One ``error:`` line on stderr (control characters shown escaped), then exit ``code``."""
+    click.echo(click.style("error:", fg="red", bold=True) + f" {printable(message)}", err=True)
+    sys.exit(code)
+
+
 class BenchGroup(click.Group):
     """Adds the commands of plugins; reports racebench's own errors as one line (exit 2)."""
 
@@ -77,8 +83,7 @@ class BenchGroup(click.Group):
         try:
             return super().invoke(ctx)
         except RacebenchError as exc:
-            click.echo(click.style("error:", fg="red", bold=True) + f" {printable(str(exc))}", err=True)
-            sys.exit(EXIT_USAGE)
+            error_exit(str(exc), EXIT_USAGE)
 
 
 @click.group(cls=BenchGroup)
@@ -260,6 +265,8 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
     if run_name is not None:
         check_run_name(run_name)
     if scheduler is not None:
+        from racebench.harness.executors import check_scheduler_address
+
         check_scheduler_address(scheduler)
     if resume and run_name is None:
         run_name = _latest_run(out_dir)
@@ -319,10 +326,8 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
             sys.exit(EXIT_INTERRUPTED)
         except ExecutorStopped as exc:  # no worker left, or the cluster did not start: one line, exit 1
             done = len(store.done_keys())
-            click.echo(click.style("error:", fg="red", bold=True) + f" {exc}; {done} of {len(plan.items)} runs are "
-                       f"done and kept in {store.root}; continue with: bench run --resume --out {out_dir} "
-                       f"--name {run_name}", err=True)
-            sys.exit(EXIT_FAILED)
+            error_exit(f"{exc}; {done} of {len(plan.items)} runs are done and kept in {store.root}; "
+                       f"continue with: bench run --resume --out {out_dir} --name {run_name}", EXIT_FAILED)
     for warning in reg.warnings:
         console.print(f"[yellow]warning:[/] {escape(warning)}", highlight=False)
     console.print(summary_table(records))
@@ -372,20 +377,6 @@ def _verbose_options(registry, solvers, inits) -> dict[str, str]:
             if any(o.name == "progress" and o.display for o in getattr(plugin, "options", ())):
                 out[f"{n}.progress"] = str(VERBOSE_EVERY)
     return out
-
-
-SCHEDULER_ADDRESS = re.compile(r"(?:(?:tcp|tls|ws|wss)://)?(?P<host>[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?"
-                               r"|\[[0-9A-Fa-f:.]+\]):(?P<port>[0-9]{1,5})/?")
-"""A dask scheduler's address: [tcp|tls|ws|wss://]HOST:PORT, HOST a name, an IPv4 or a [bracketed IPv6]."""
-
-
-def check_scheduler_address(address: str) -> str:
-    """``address`` if it is a scheduler address dask can connect to (:data:`SCHEDULER_ADDRESS`)."""
-    match = SCHEDULER_ADDRESS.fullmatch(address.strip())
-    if not match or not 1 <= int(match["port"]) <= 65535:
-        raise InputError(f"--scheduler {ascii(address)}: expected tcp://HOST:PORT (schemes tcp, tls, ws, wss; "
-                         f"port 1-65535), e.g. tcp://10.0.0.5:8786")
-    return address
 
 
 def _resume_args(stored: dict, args: dict, given: list[str], root: Path, shown: set[str] = frozenset()) -> dict:

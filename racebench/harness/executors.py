@@ -19,6 +19,7 @@ executes them, and ``--resume`` works across executors.
 from __future__ import annotations
 
 import os
+import re
 from typing import Any, Callable, Iterable, Iterator, Protocol
 
 import threadpoolctl
@@ -220,6 +221,20 @@ def nannies_alive(cluster) -> bool:
                for n in cluster.workers.values())
 
 
+SCHEDULER_ADDRESS = re.compile(r"(?:(?:tcp|tls|ws|wss)://)?(?P<host>[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?"
+                               r"|\[[0-9A-Fa-f:.]+\]):(?P<port>[0-9]{1,5})/?")
+"""A dask scheduler's address: [tcp|tls|ws|wss://]HOST:PORT, HOST a name, an IPv4 or a [bracketed IPv6]."""
+
+
+def check_scheduler_address(address: str) -> str:
+    """``address`` if it is a scheduler address dask can connect to (:data:`SCHEDULER_ADDRESS`)."""
+    match = SCHEDULER_ADDRESS.fullmatch(address.strip())
+    if not match or not 1 <= int(match["port"]) <= 65535:
+        raise InputError(f"--scheduler {ascii(address)}: expected tcp://HOST:PORT (schemes tcp, tls, ws, wss; "
+                         f"port 1-65535), e.g. tcp://10.0.0.5:8786")
+    return address
+
+
 def remote_dask(scheduler: str, threads_per_worker: int = 1) -> DaskExecutor:
     """``--executor dask --scheduler tcp://HOST:PORT``: an existing dask.distributed cluster.
 
@@ -228,6 +243,7 @@ def remote_dask(scheduler: str, threads_per_worker: int = 1) -> DaskExecutor:
     """
     from distributed import Client
 
+    check_scheduler_address(scheduler)
     try:
         probe = Client(scheduler, timeout="10s")
     except (OSError, TimeoutError) as exc:

@@ -114,24 +114,22 @@ class TrackResolver:
         self.registry = registry
         self._cache = registry.loaded_tracks  # shared by every resolver of one registry
 
-    def all_names(self) -> list[str]:
-        names = []
+    def _scan(self) -> tuple[list[str], dict[str, str]]:
+        """Every ``ns:name`` on offer, and namespace → why it offers none now (with the fix)."""
+        names, missing = [], {}
         for ns, provider in self.registry.track_providers.items():
             try:
                 names += [f"{ns}:{n}" for n in provider.names()]
-            except RacebenchError:
-                continue
-        return names
+            except RacebenchError as exc:  # its data is not installed
+                missing[ns] = str(exc)
+        return names, missing
+
+    def all_names(self) -> list[str]:
+        return self._scan()[0]
 
     def unavailable(self) -> dict[str, str]:
         """Namespace → why it offers no tracks now (its data is not installed), with the fix."""
-        out = {}
-        for ns, provider in self.registry.track_providers.items():
-            try:
-                provider.names()
-            except RacebenchError as exc:
-                out[ns] = str(exc)
-        return out
+        return self._scan()[1]
 
     def expand(self, specs: str | Iterable[str]) -> list[str]:
         out: list[str] = []
@@ -147,8 +145,7 @@ class TrackResolver:
             accepts = getattr(provider, "accepts", None)
             if accepts is not None and accepts(name if sep and ns == ns_ else spec):
                 return f"{ns_}:{name if sep and ns == ns_ else spec}"
-        known = self.all_names()
-        missing = self.unavailable()
+        known, missing = self._scan()
         if sep and ns in missing:
             raise InputError(f"track '{spec}': {missing[ns]}")
         if sep and ns in providers:

@@ -382,10 +382,6 @@ def test_a_scheduler_address_is_checked_before_anything_starts(tmp_path):
     for address in ("garbage", "tcp://host", "tcp://host:99999", "http://host:8786", "tcp://a b:1"):
         one_error_line(bench("run", "--executor", "dask", "--scheduler", address, "--out", str(tmp_path)),
                        f"--scheduler {address!r}: expected tcp://HOST:PORT")
-    from racebench.harness.cli import check_scheduler_address
-
-    for address in ("tcp://10.0.0.5:8786", "localhost:8786", "tls://node-1.cluster:8786", "tcp://[::1]:8786"):
-        assert check_scheduler_address(address) == address
 
 
 def test_an_infinite_lap_is_a_failed_run_with_the_reason(tmp_path):

@@ -181,3 +181,10 @@ def test_a_worker_dying_while_the_local_cluster_starts_is_one_error_line(tmp_pat
         "error: --workers 1: the local dask cluster did not start (RuntimeError: Nanny failed to start.): "
         f"a worker process died while starting (killed, or out of memory); 0 of 1 runs are done and kept in "
         f"{tmp_path / 's'}; continue with: bench run --resume --out {tmp_path} --name s"]
+
+
+def test_scheduler_addresses_dask_can_connect_to_pass_the_check():
+    from racebench.harness.executors import check_scheduler_address
+
+    for address in ("tcp://10.0.0.5:8786", "localhost:8786", "tls://node-1.cluster:8786", "tcp://[::1]:8786"):
+        assert check_scheduler_address(address) == address
