@@ -44,6 +44,15 @@ MAX_F1NN_WINDOW = 500
 """``bench train`` --history / --future / --target [2 m samples] (1 km; the defaults are 100 or less)."""
 MAX_F1NN_NOISE_M = 100.0
 """``bench train --noise`` [m] (the default is 0.5 m)."""
+MAX_LINE_POINTS = 100_000
+"""Points of a line received over zenoh (a 5 km track at 5 cm: 100 000)."""
+MAX_LINE_PAYLOAD_BYTES = 32 * 2**20
+"""A line message's JSON payload, refused before it is parsed (100 000 points are about 20 MB)."""
+MAX_LINE_META_CHARS = 256
+"""A metadata string of a line message (track, vehicle, run key, ...)."""
+MAX_SEQ_JUMP = 100_000
+"""Largest forward jump of one publisher's sequence number taken as loss (at the default 1 s
+heartbeat: 28 hours of lost samples); a larger one is rejected."""
 
 
 def check_count(value: int, limit: int, what: str, limit_name: str) -> int:

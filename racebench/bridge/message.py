@@ -25,8 +25,8 @@ A received message is input from the network: :meth:`LineMessage.from_json` chec
 type (metadata strings of at most ``MAX_META_CHARS`` characters, ``lap_time_s`` a finite number
 > 0 or null, columns lists of numbers), and every message, however made, has finite columns of
 one length in ``3..MAX_POINTS`` and speeds ``vx_mps`` > 0. A payload above ``MAX_PAYLOAD_BYTES``
-is refused before it is parsed. Each violation is one :class:`~racebench.errors.InputError`
-naming the field.
+is refused before it is parsed (the limits: :mod:`racebench.limits`, ``MAX_LINE_*``). Each
+violation is one :class:`~racebench.errors.InputError` naming the field.
 """
 
 from __future__ import annotations
@@ -39,15 +39,13 @@ from datetime import datetime, timezone
 import numpy as np
 
 from racebench.errors import InputError
+from racebench.limits import MAX_LINE_META_CHARS as MAX_META_CHARS
+from racebench.limits import MAX_LINE_PAYLOAD_BYTES as MAX_PAYLOAD_BYTES
+from racebench.limits import MAX_LINE_POINTS as MAX_POINTS
 from racebench.raceline import Raceline
 
 SCHEMA = "racebench.raceline/1"
 COLUMNS = ("s_m", "x_m", "y_m", "psi_rad", "kappa_radpm", "vx_mps", "ax_mps2", "d_m", "d_left_m", "d_right_m")
-MAX_POINTS = 100_000
-"""Most points a line may have (a 5 km track at 5 cm: 100 000)."""
-MAX_PAYLOAD_BYTES = 32 * 1024 * 1024
-"""Largest JSON payload parsed (100 000 points are about 20 MB)."""
-MAX_META_CHARS = 256
 _META_STRINGS = ("track", "vehicle", "initializer", "solver", "run_key", "created_utc", "frame_id")
 
 

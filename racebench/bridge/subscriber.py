@@ -43,10 +43,7 @@ import numpy as np
 from racebench.bridge.keys import Attachment, check_key, liveliness_key
 from racebench.bridge.message import MAX_PAYLOAD_BYTES, LineMessage
 from racebench.errors import InputError
-
-MAX_SEQ_JUMP = 100_000
-"""Largest forward jump of one publisher's sequence number taken as loss (at the default 1 s
-heartbeat: 28 hours of lost samples); a larger one is rejected."""
+from racebench.limits import MAX_SEQ_JUMP
 
 
 @dataclass(frozen=True)
