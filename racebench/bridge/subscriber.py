@@ -99,7 +99,7 @@ class LineSubscriber:
         self._alive = False
         self._planner_left = False  # the liveliness token went away since the last sample
         self._rebase = False  # ... and came back: the next sequence number is a new baseline
-        self._retired: set[str] = set()  # publisher ids that were replaced by another
+        self._retired: dict[str, int] = {}  # publisher ids that were replaced by another: their last seq
         self.stats = LinkStats()
         self._closed = threading.Event()
         self._declared = [session.declare_subscriber(self.key, self._on_sample)]
@@ -207,6 +207,8 @@ class LineSubscriber:
         """How far ``att.seq`` is ahead of its publisher's last one (1: next; 0: new publisher or
         new baseline); None for a duplicate; InputError for a jump too large to be loss."""
         if self._last is None or self._last[0] != att.publisher_id:
+            if att.seq <= self._retired.get(att.publisher_id, 0):
+                return None  # a replay (a late answer to a start query) of a replaced publisher's sample
             return 0
         last = self._last[1]
         if att.seq <= last:
@@ -238,8 +240,8 @@ class LineSubscriber:
             self.stats.conflicts += 1
             self.stats.events.append(f"conflict: publisher {new} on '{self.key}' while {old} is still up "
                                      "(a second planner, or a restart without liveliness)")
-        self._retired.add(old)
-        self._retired.discard(new)
+        self._retired[old] = self._last[1]
+        self._retired.pop(new, None)
         self._planner_left = False
 
     def _on_liveliness(self, sample) -> None:

@@ -100,3 +100,20 @@ def test_a_second_publisher_on_the_key_is_reported():
         assert sub.wait_for(lambda s: s.stats.conflicts == 2, 5.0), sub.stats
         assert f"publisher {first.publisher_id} is back after {second.publisher_id} took over" in sub.stats.events[-1]
         assert sub.stats.restarts == 0 and sub.stats.corrupt == 0
+
+
+def test_a_late_replay_of_a_replaced_publisher_is_a_duplicate_not_a_conflict():
+    """A start query answered late replays the first publisher's last sample after a second one took
+    over (seen in CI under load): the subscriber knows that seq and counts a duplicate."""
+    port = free_port()
+    with open_session(listen_config(port)) as session, LineSubscriber(session, KEY) as sub, \
+            LinePublisher(session, KEY) as first, LinePublisher(session, KEY) as second:
+        first_msg = circle_message(v_mps=2.0)
+        first.publish(first_msg)
+        assert sub.wait_for(lambda s: s.latest is not None, 5.0)
+        second.publish(circle_message(v_mps=3.0))
+        assert sub.wait_for(lambda s: s.stats.conflicts == 1, 5.0), sub.stats
+        duplicates = sub.stats.duplicates
+        _put(session, first_msg.to_json(), publisher_id=first.publisher_id, seq=1)
+        assert sub.wait_for(lambda s: s.stats.duplicates == duplicates + 1, 5.0), sub.stats
+        assert sub.stats.conflicts == 1 and sub.latest.attachment.publisher_id == second.publisher_id
