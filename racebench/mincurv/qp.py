@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -213,31 +214,50 @@ class _ClarabelQP:
                 pc.append(np.maximum(r, c))
         self._p = _Assembler(np.concatenate(pr), np.concatenate(pc), (3 * n, 3 * n))
         self.cones = [clarabel.ZeroConeT(2 * n), clarabel.NonnegativeConeT(2 * n)]
+        self.timings_s = {"qp_assembly": 0.0, "clarabel_setup": 0.0, "clarabel_solve": 0.0}
+        """Where a call's QP time goes, summed over its QPs: building P, q, A, b from the
+        linearization; Clarabel's constructor (equilibration, KKT ordering and symbolic
+        factorization); its interior-point iterations."""
 
     def solve(self, qd: _QpData):
         n = self.n
+        t0 = time.perf_counter()
         ones = np.ones(n)
         a_data = self._a.data(np.concatenate([
             qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
             qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up, ones, -ones]))
         # (e + Σ_k J_k z_k)² = ½ zᵀPz + qᵀz + eᵀe with P_kk = 2 J_k², P_kl = 2 J_k J_l (upper
-        # triangle) and q_k = 2 J_k e; summed over the residual blocks (same variables)
-        p_vals = sum(np.concatenate([2.0 * j[_J_KEYS[k]] * j[_J_KEYS[l]] for k in range(6) for l in range(k, 6)])
-                     for j, _ in qd.blocks)
+        # triangle, pairs in _PAIRS order) and q_k = 2 J_k e; summed over the residual blocks
+        # (same variables). One (6, N) array per block: the same products, in the same order, as
+        # a loop over the 21 pairs, so the numbers are the same to the last bit.
+        blocks = _stacked(qd.blocks)
+        p_vals = sum((2.0 * jac[_PAIRS[0]] * jac[_PAIRS[1]]).ravel() for jac, _ in blocks)
         p_data = self._p.data(p_vals)
-        q_vals = sum(2.0 * np.stack([j[k] for k in _J_KEYS]) * e for j, e in qd.blocks)
+        q_vals = sum(2.0 * jac * e for jac, e in blocks)
         q = np.bincount(self._vars.ravel(), weights=q_vals.ravel(), minlength=3 * n)
         q[:n] += qd.q_alpha
         b = np.concatenate([qd.rx, qd.ry, qd.ub, -qd.lb])
-        solver = clarabel.DefaultSolver(self._p.with_data(p_data), q, self._a.with_data(a_data), b,
-                                        self.cones, _settings(self.qp_max_iter))
+        p_mat, a_mat = self._p.with_data(p_data), self._a.with_data(a_data)
+        t1 = time.perf_counter()
+        solver = clarabel.DefaultSolver(p_mat, q, a_mat, b, self.cones, _settings(self.qp_max_iter))
+        t2 = time.perf_counter()
         sol = solver.solve()
+        t3 = time.perf_counter()
+        for key, dt in zip(self.timings_s, (t1 - t0, t2 - t1, t3 - t2)):
+            self.timings_s[key] += dt
         status = str(sol.status).split(".")[-1]
         x = np.asarray(sol.x)
         return x[:n], x[n: 2 * n], x[2 * n:], status, int(sol.iterations)
 
 
 _J_KEYS = ("a0", "a1", "x0", "x1", "y0", "y1")
+_PAIRS = tuple(np.array(ix) for ix in zip(*[(k, l) for k in range(6) for l in range(k, 6)]))
+"""The 21 (k, l), k ≤ l, of the upper triangle of a residual's 6×6 block of P, as two index arrays."""
+
+
+def _stacked(blocks):
+    """The residual blocks with J's six coefficient vectors as one (6, N) array, in _J_KEYS order."""
+    return [(np.stack([jac[k] for k in _J_KEYS]), e) for jac, e in blocks]
 
 
 CLARABEL_SETTINGS = {

@@ -36,6 +36,10 @@ class MinCurvResult:
     lower_m: np.ndarray
     upper_m: np.ndarray
     timings_s: dict[str, float] = field(default_factory=dict)
+    """Wall time [s]: setup (the QP's pattern), jacobian (the QP data at each line), qp (solving
+    the QPs; the Clarabel backend splits it into qp_assembly, clarabel_setup, clarabel_solve),
+    step_control (each new line's true cost, backtracking), linearize (jacobian + step_control),
+    total."""
     history: list[dict[str, float]] = field(default_factory=list)
     stop_reason: str = "converged"
     """Why the IQP stopped: converged, the iteration cap, or no step lowering the cost."""
@@ -107,7 +111,7 @@ def min_curvature(
     lin, cost = _true_cost(track, alpha, weighted)
     t0 = time.perf_counter()
     qp = _qp_for(backend, n, int(qp_max_iter))
-    timings = {"setup": time.perf_counter() - t0, "linearize": 0.0, "qp": 0.0}
+    timings = {"setup": time.perf_counter() - t0, "jacobian": 0.0, "step_control": 0.0, "qp": 0.0}
     history: list[dict[str, float]] = [
         {"iteration": 0, "objective": cost, "dkappa_max_radpm": float("nan"),
          "lin_error_radpm": float("nan"), "qp_s": 0.0, "qp_iterations": 0, "step": 0.0}
@@ -117,7 +121,7 @@ def min_curvature(
     for k in range(1, int(max_iterations) + 1):
         t0 = time.perf_counter()
         qd = _qp_data(track, lin, alpha, lb, ub, weighted, exact=exact)
-        timings["linearize"] += time.perf_counter() - t0
+        timings["jacobian"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         a_qp, mx, my, status, qp_iters = qp.solve(qd)
         dt = time.perf_counter() - t0
@@ -143,7 +147,7 @@ def min_curvature(
             step *= 0.5
             a_new = alpha + step * (a_qp - alpha)
             lin_new, cost_new = _true_cost(track, a_new, weighted)
-        timings["linearize"] += time.perf_counter() - t0
+        timings["step_control"] += time.perf_counter() - t0
         accepted = cost_new <= cost
         dkappa_step = float(np.max(np.abs(lin_new.kappa_radpm - lin.kappa_radpm))) if accepted else 0.0
         history.append({
@@ -163,6 +167,8 @@ def min_curvature(
             break
     else:
         stop = "iteration cap"
+    timings["linearize"] = timings["jacobian"] + timings["step_control"]
+    timings.update(getattr(qp, "timings_s", {}))  # the Clarabel backend's split of "qp"
     timings["total"] = time.perf_counter() - t_start
     return MinCurvResult(
         d_m=alpha, kappa_radpm=lin.kappa_radpm, objective=cost, iterations=k,
