@@ -7,7 +7,8 @@ Per track (2 m step, f1's 2.5 m optimization width, the ``mc`` defaults): the be
 calls of ``min_curvature`` and that call's split: ``jacobian`` (the QP data at each line),
 ``qp_assembly`` (P, q, A, b), ``clarabel_setup`` (Clarabel's constructor: equilibration, KKT
 ordering, symbolic factorization), ``clarabel_solve`` (its interior-point iterations),
-``step_control`` (each new line's true cost), the rest (bounds, the pattern). Nothing is cached
+``step_control`` (each new line's true cost), the rest (bounds, the pattern); and the call's CPU
+time (``time.process_time``: on a shared machine closer to what an idle one would take). Nothing is cached
 between calls (no line cache, a fresh Clarabel solver per QP), so every call computes.
 
 ``--compare REV`` also runs ``git archive REV racebench`` (the old path) in a child process,
@@ -46,14 +47,14 @@ def measure(names: list[str], repeat: int, out_npz: str | None) -> list[dict]:
         track = reg.track_providers["tum"].load(name, 2.0)
         best = None
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = mc.min_curvature(track, width)
-            wall = time.perf_counter() - t0
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             if best is None or wall < best[0]:
-                best = (wall, res)
-        wall, res = best
+                best = (wall, cpu, res)
+        wall, cpu, res = best
         split = {k: res.timings_s.get(k, float("nan")) for k in SPLIT}
-        rows.append({"track": name, "n": track.n_points, "wall_s": wall, "iqp": res.iterations,
+        rows.append({"track": name, "n": track.n_points, "wall_s": wall, "cpu_s": cpu, "iqp": res.iterations,
                      "ipm": int(sum(h["qp_iterations"] for h in res.history)), "objective": res.objective,
                      "other_s": wall - sum(v for v in split.values() if np.isfinite(v)), **split})
         lines[name] = res.d_m
@@ -99,8 +100,13 @@ def table(rows: list[dict]) -> str:
 
 
 def summary(label: str, rows: list[dict]) -> str:
-    t = np.array([r["wall_s"] for r in rows])
-    return f"| {label} | {np.median(t):.3f} | {t.max():.3f} | {t.mean():.3f} | {len(rows)} |"
+    t, c = np.array([r["wall_s"] for r in rows]), np.array([r["cpu_s"] for r in rows])
+    return (f"| {label} | {np.median(t):.3f} | {t.max():.3f} | {t.mean():.3f} | {np.median(c):.3f} | "
+            f"{c.max():.3f} | {len(rows)} |")
+
+
+SUMMARY_HEAD = ("| {} | median s | max s | mean s | CPU median s | CPU max s | tracks |\n"
+                "|---|---:|---:|---:|---:|---:|---:|")
 
 
 def main() -> None:
@@ -131,7 +137,7 @@ def main() -> None:
         print(f"Machine: {info['cpu_count']} cores ({info['cpu']}), clarabel {info['version_clarabel']}; "
               f"load average (1 min) {load0:.2f} before, {load1:.2f} after; best of {args.repeat} calls.\n")
         print(table(rows))
-        print("\n| | median s | max s | mean s | tracks |\n|---|---:|---:|---:|---:|")
+        print("\n" + SUMMARY_HEAD.format("`min_curvature` per TUM track"))
         print(summary("this checkout", rows))
         return
     with tempfile.TemporaryDirectory() as tmp:
@@ -151,7 +157,7 @@ def main() -> None:
           f"load average (1 min) {load0:.2f} before, {load1:.2f} after; best of {args.repeat} calls × "
           f"{args.rounds} alternating rounds.\n")
     print(table([best["new"][n] for n in names]))
-    print(f"\n| `min_curvature` per TUM track | median s | max s | mean s | tracks |\n|---|---:|---:|---:|---:|")
+    print("\n" + SUMMARY_HEAD.format("`min_curvature` per TUM track"))
     print(summary(f"before ({args.compare})", [best["old"][n] for n in names]))
     print(summary("after (this checkout)", [best["new"][n] for n in names]))
     print(f"\nLines bit-identical before/after: {'yes' if same else 'no'}; max |Δd| {dd:.1e} m, "

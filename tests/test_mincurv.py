@@ -211,7 +211,8 @@ def test_same_call_gives_bit_identical_results_whatever_ran_before():
 
 def test_backends_agree():
     b = ellipse(a_m=50.0, b_m=36.0, half_width_m=5.0)
-    direct = mc.min_curvature(b, width_m=2.0)
+    # the same QPs, all bounds in each (the cvxpy backend does not screen them)
+    direct = mc.min_curvature(b, width_m=2.0, screen_m=0.0)
     via_cvxpy = mc.min_curvature(b, width_m=2.0, backend="cvxpy")
     assert via_cvxpy.iterations == direct.iterations
     assert np.allclose(via_cvxpy.d_m, direct.d_m, atol=1e-5)
@@ -298,3 +299,43 @@ def test_hairpin_line_never_raises_its_true_cost_and_repeats_bit_identically(wei
     assert res.objective == mc.line_cost(mc.linearize(mc._points(track, res.d_m)), weighted)
     again = mc.min_curvature(track, 2.0, weighted=weighted)  # the issue: 4.86 cm apart before
     assert np.array_equal(again.d_m, res.d_m) and again.objective == res.objective
+
+
+def test_screened_bounds_give_the_optimum_of_all_bounds_and_of_the_cvxpy_formulation():
+    # QPs after the first get only the bounds near the line; the answer is checked against the
+    # rest. Same optimum as every QP with all bounds, and as the cvxpy formulation of the QP.
+    # (Not the hairpin: there the IQP stops in a flat valley 0.69 m from the optimum at tol 1e-7,
+    # and Clarabel through cvxpy ends 1.9 cm from Clarabel directly; docs/mincurv.md)
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+
+    track = BuiltinTracks().load("chicane", 2.0)
+    full = mc.min_curvature(track, 2.0, screen_m=0.0)
+    fast = mc.min_curvature(track, 2.0)  # the default, screen_m = 0.5 m
+    via_cvxpy = mc.min_curvature(track, 2.0, backend="cvxpy")  # cvxpy: all bounds
+    assert all(h["qp_solves"] == 1 for h in full.history[1:] + via_cvxpy.history[1:])
+    for res in (fast, via_cvxpy):
+        assert res.converged
+        assert res.objective == pytest.approx(full.objective, rel=1e-6)
+        assert np.max(np.abs(res.d_m - full.d_m)) < 0.01
+        assert np.all((res.d_m >= res.lower_m) & (res.d_m <= res.upper_m))
+    with pytest.raises(InputError, match="screen_m"):
+        mc.min_curvature(track, 2.0, screen_m=-1.0)
+
+
+def test_a_screened_qp_whose_answer_crosses_a_dropped_bound_is_solved_again():
+    from racebench.mincurv.qp import _ClarabelQP, _qp_data
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+
+    track = BuiltinTracks().load("hairpin", 2.0)
+    first = mc.min_curvature(track, 2.0, max_iterations=1)  # the line after one QP
+    lin = mc.linearize(mc._points(track, first.d_m))
+    qd = _qp_data(track, lin, first.d_m, first.lower_m, first.upper_m, True)
+    all_bounds = _ClarabelQP(track.n_points, 200)
+    alpha, *_, status, _ = all_bounds.solve(qd)
+    screened = _ClarabelQP(track.n_points, 200)
+    # only the bounds the line touches now: the QP's answer reaches others, found and added
+    alpha_s, *_, status_s, _ = screened.solve(qd, (first.d_m, 1e-9))
+    assert status == status_s == "Solved"
+    assert screened.solves >= 2 and all_bounds.solves == 1
+    assert np.max(np.abs(alpha_s - alpha)) < 1e-3
+    assert np.all((alpha_s <= qd.ub + 1e-8) & (alpha_s >= qd.lb - 1e-8))

@@ -37,8 +37,8 @@ formulation of the same QP (parameters, DPP: compiled once per N) is ``backend="
 """
 
 from racebench.mincurv.defaults import (
-    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM,
-    DEFAULT_WEIGHTED,
+    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_SCREEN_M,
+    DEFAULT_TOL_RADPM, DEFAULT_WEIGHTED,
 )
 from racebench.mincurv.options import OPTIONS, MinCurvOptions
 
@@ -62,7 +62,8 @@ def __getattr__(name: str):
 
 
 __all__ = [
-    "BACKENDS", "DEFAULT_MAX_ITERATIONS", "DEFAULT_MIN_SPACING_RATIO", "DEFAULT_QP_MAX_ITER", "DEFAULT_TOL_RADPM",
+    "BACKENDS", "DEFAULT_MAX_ITERATIONS", "DEFAULT_MIN_SPACING_RATIO", "DEFAULT_QP_MAX_ITER", "DEFAULT_SCREEN_M",
+    "DEFAULT_TOL_RADPM",
     "DEFAULT_WEIGHTED", "Linearization", "MinCurvOptions", "MinCurvResult", "OPTIONS", "QpFailure", "closed_spline",
     "curvature_cost", "curvature_jacobian", "frame_bounds", "line_cost", "line_curvature", "linearize",
     "min_curvature", "offset_bounds", "simpson_weights", "spline_system", "_points", "_weight_gradient", "_CACHE",

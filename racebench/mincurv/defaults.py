@@ -15,5 +15,8 @@ corner spreads the same curvature over fewer points per metre, which the exact m
 DEFAULT_MIN_SPACING_RATIO = 0.5
 """1 − α·κ_ref ≥ this: without it the IQP oscillates or diverges on TUM tracks whose reference
 line bends tighter than the half-width (Norisring: see docs/mincurv.md)."""
+DEFAULT_SCREEN_M = 0.5
+"""QPs after the first get only the bounds within this distance, plus the last step, of the
+current line; the answer is checked against the rest (docs/mincurv.md)."""
 _OK_STATUSES = {"Solved", "AlmostSolved"}
 _CVXPY_STATUS = {"optimal": "Solved", "optimal_inaccurate": "AlmostSolved"}

@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING
 from racebench.limits import MAX_HALF_WIDTH_M
 from racebench.options import Option
 from racebench.mincurv.defaults import (
-    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM,
-    DEFAULT_WEIGHTED,
+    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_SCREEN_M,
+    DEFAULT_TOL_RADPM, DEFAULT_WEIGHTED,
 )
 
 if TYPE_CHECKING:  # the solver (scipy, Clarabel) is imported by solve(), not with the options
@@ -28,6 +28,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("backend", str, "clarabel", "clarabel: Clarabel's API directly; cvxpy: the same QP through cvxpy", choices=BACKENDS),
     Option("qp_max_iter", int, DEFAULT_QP_MAX_ITER, "Clarabel's iteration limit per QP", low=1),
     Option("min_spacing_ratio", float, DEFAULT_MIN_SPACING_RATIO, "the line keeps 1 − d·κ_ref ≥ this (see frame_bounds)", low=0, high=1, high_open=True),
+    Option("screen_m", float, DEFAULT_SCREEN_M, "QPs after the first get only the bounds within this + the last step of the line [m], checked against the rest (0: all bounds; same optimum)", low=0, high=2 * MAX_HALF_WIDTH_M),
 )
 """The options of the minimum-curvature line (``-o mincurv.<key>=<value>``)."""
 
@@ -44,6 +45,7 @@ class MinCurvOptions:
     backend: str = "clarabel"
     qp_max_iter: int = DEFAULT_QP_MAX_ITER
     min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO
+    screen_m: float = DEFAULT_SCREEN_M
 
     def solve(self, track: Track, vehicle_width_m: float) -> MinCurvResult:
         from racebench.mincurv.solve import min_curvature
@@ -52,7 +54,7 @@ class MinCurvOptions:
         return min_curvature(track, width, margin_m=self.margin_m, weighted=self.weighted,
                              max_iterations=self.iterations, tol_radpm=self.tol_radpm,
                              backend=self.backend, qp_max_iter=self.qp_max_iter,
-                             min_spacing_ratio=self.min_spacing_ratio)
+                             min_spacing_ratio=self.min_spacing_ratio, screen_m=self.screen_m)
 
     def metrics(self, res: MinCurvResult) -> dict[str, float]:
         """Scalars of a result for a results row."""

@@ -12,7 +12,7 @@ import scipy.sparse as sp
 
 from racebench.errors import RacebenchError
 from racebench.track import Track
-from racebench.mincurv.defaults import _CVXPY_STATUS
+from racebench.mincurv.defaults import _CVXPY_STATUS, _OK_STATUSES
 from racebench.mincurv.geometry import Linearization, _midpoint_derivatives, _weights, simpson_weights
 
 class QpFailure(RacebenchError):
@@ -214,12 +214,22 @@ class _ClarabelQP:
                 pc.append(np.maximum(r, c))
         self._p = _Assembler(np.concatenate(pr), np.concatenate(pc), (3 * n, 3 * n))
         self.cones = [clarabel.ZeroConeT(2 * n), clarabel.NonnegativeConeT(2 * n)]
+        self.solves = 0
+        """Clarabel solves so far (a screened QP may take more than one)."""
         self.timings_s = {"qp_assembly": 0.0, "clarabel_setup": 0.0, "clarabel_solve": 0.0}
         """Where a call's QP time goes, summed over its QPs: building P, q, A, b from the
         linearization; Clarabel's constructor (equilibration, KKT ordering and symbolic
         factorization); its interior-point iterations."""
 
-    def solve(self, qd: _QpData):
+    def solve(self, qd: _QpData, screen: tuple[np.ndarray, float] | None = None):
+        """The QP's solution (α, M^x, M^y), Clarabel's status and its iterations (summed).
+
+        ``screen`` = (α_ref, margin_m): give Clarabel only the bounds within margin_m of the line
+        α_ref (the rest are far from active). A convex QP's optimum without some constraints that
+        satisfies them all is the optimum with them, so the answer is checked against every
+        dropped bound; those it crosses (and those within the margin of it) join, and the QP is
+        solved again (at most :data:`SCREEN_ROUNDS` times, then with all bounds).
+        """
         n = self.n
         t0 = time.perf_counter()
         ones = np.ones(n)
@@ -238,16 +248,42 @@ class _ClarabelQP:
         q[:n] += qd.q_alpha
         b = np.concatenate([qd.rx, qd.ry, qd.ub, -qd.lb])
         p_mat, a_mat = self._p.with_data(p_data), self._a.with_data(a_data)
+        self.timings_s["qp_assembly"] += time.perf_counter() - t0
+        if screen is None:
+            return self._clarabel(p_mat, q, a_mat, b, self.cones)
+        a_ref, margin = screen
+        near_u, near_l = a_ref > qd.ub - margin, a_ref < qd.lb + margin
+        a_csr, iterations = a_mat.tocsr(), 0
+        for _ in range(SCREEN_ROUNDS):
+            rows = np.concatenate([np.arange(2 * n), 2 * n + np.flatnonzero(near_u), 3 * n + np.flatnonzero(near_l)])
+            cones = [clarabel.ZeroConeT(2 * n), clarabel.NonnegativeConeT(len(rows) - 2 * n)]
+            *sol, status, its = self._clarabel(p_mat, q, a_csr[rows].tocsc(), b[rows], cones)
+            iterations += its
+            alpha = sol[0]
+            crossed = (~near_u & (alpha > qd.ub)) | (~near_l & (alpha < qd.lb))
+            if status not in _OK_STATUSES or not crossed.any():
+                return (*sol, status, iterations)
+            near_u |= alpha > qd.ub - margin
+            near_l |= alpha < qd.lb + margin
+        *sol, status, its = self._clarabel(p_mat, q, a_mat, b, self.cones)
+        return (*sol, status, iterations + its)
+
+    def _clarabel(self, p_mat, q, a_mat, b, cones):
         t1 = time.perf_counter()
-        solver = clarabel.DefaultSolver(p_mat, q, a_mat, b, self.cones, _settings(self.qp_max_iter))
+        solver = clarabel.DefaultSolver(p_mat, q, a_mat, b, cones, _settings(self.qp_max_iter))
         t2 = time.perf_counter()
         sol = solver.solve()
-        t3 = time.perf_counter()
-        for key, dt in zip(self.timings_s, (t1 - t0, t2 - t1, t3 - t2)):
-            self.timings_s[key] += dt
+        self.solves += 1
+        self.timings_s["clarabel_setup"] += t2 - t1
+        self.timings_s["clarabel_solve"] += time.perf_counter() - t2
         status = str(sol.status).split(".")[-1]
         x = np.asarray(sol.x)
+        n = self.n
         return x[:n], x[n: 2 * n], x[2 * n:], status, int(sol.iterations)
+
+
+SCREEN_ROUNDS = 3
+"""Screened solves of one QP before it is solved with all bounds (docs/mincurv.md)."""
 
 
 _J_KEYS = ("a0", "a1", "x0", "x1", "y0", "y1")
