@@ -5,7 +5,7 @@
 
 Every initializer of ``bench list initializers`` (whatever is registered) on every track of the
 builtin and TUM providers (2 m step), with the initializer's default options: the wall time of
-``generate``, best of ``repeat`` calls per track, after one untimed warm-up call per initializer
+``generate`` (and the process's CPU time), best of ``repeat`` calls per track, after one untimed warm-up call per initializer
 (imports, checkpoints: a run pays those once per process). Tracks an initializer does not apply
 to (its ``skip_reason``, e.g. no expert line for ``gt``) are counted, not timed, and so are
 tracks narrower than the vehicle (``roboracer-l`` for the f1: no line fits); a failure is
@@ -40,12 +40,14 @@ def all_tracks(reg, step_m: float, only: list[str] | None):
     return out
 
 
-def time_one(init, track, vehicle, options, repeat: int) -> float:
-    best = float("inf")
+def time_one(init, track, vehicle, options, repeat: int) -> tuple[float, float]:
+    """(wall, CPU) seconds of the fastest of ``repeat`` calls; CPU is this process's
+    ``time.process_time`` (all its threads): on a shared machine nearer to an idle wall time."""
+    best = (float("inf"), float("inf"))
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         init.generate(track, vehicle, options)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
     return best
 
 
@@ -82,21 +84,22 @@ def main() -> None:
             except RacebenchError as exc:
                 failed += 1
                 first_error = first_error or f"{spec}: {exc}"
-        t = np.array(list(times.values()))
-        slowest = max(times, key=times.get) if times else "—"
-        rows.append((name, len(times), len(tracks) - len(applicable), failed,
-                     float(np.median(t)) if len(t) else float("nan"), float(t.max()) if len(t) else float("nan"),
-                     slowest, first_error))
+        t = np.array(list(times.values())).reshape(-1, 2)
+        slowest = max(times, key=lambda k: times[k][0]) if times else "—"
+        stats = [float(f(t[:, c])) if len(t) else float("nan") for c in (0, 1) for f in (np.median, np.max)]
+        rows.append((name, len(times), len(tracks) - len(applicable), failed, *stats, slowest, first_error))
         print(f"{name}: {len(times)} tracks timed", flush=True)
     load1 = os.getloadavg()[0]
     info = machine_info()
     print(f"\nMachine: {info['cpu_count']} cores ({info['cpu']}), Python {info['python']}; load average "
           f"(1 min) {load0:.2f} before, {load1:.2f} after. Vehicle {args.vehicle}, {args.step} m step, "
           f"default options, best of {args.repeat} call(s) per track after one warm-up call.\n")
-    print("| initializer | tracks timed | not applicable | failed | median ms | max ms | slowest track |")
-    print("|---|---:|---:|---:|---:|---:|---|")
-    for name, n_ok, n_skip, n_fail, med, mx, slowest, _ in rows:
-        print(f"| `{name}` | {n_ok} | {n_skip} | {n_fail} | {1e3 * med:.2f} | {1e3 * mx:.1f} | {slowest} |")
+    print("| initializer | tracks timed | not applicable | failed | median ms | max ms | CPU median ms | "
+          "CPU max ms | slowest track |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---|")
+    for name, n_ok, n_skip, n_fail, *stats, slowest, _ in rows:
+        cells = " | ".join(f"{1e3 * v:.2f}" if v < 0.1 else f"{1e3 * v:.0f}" for v in stats)
+        print(f"| `{name}` | {n_ok} | {n_skip} | {n_fail} | {cells} | {slowest} |")
     if too_narrow:
         print(f"\nNot timed: {', '.join(too_narrow)} (narrower than the {args.vehicle}'s "
               f"{vehicle.optimization_width_m} m optimization width).")
