@@ -31,7 +31,9 @@ changes with the offset and so takes a ring's line to its inner border.
 
 The IQP re-linearizes at the new line until the largest change of the line's curvature between
 two iterations falls below a tolerance. After every QP it measures the new line's true cost and
-halves the step until that does not rise, so the cost never increases. No solver state is kept
+halves the step until that does not rise, so the cost never increases. The QPs after the first
+get only the bounds near the line (``screen_m``) and are solved again if the answer crosses a
+dropped one, so each answer is that of the QP with all bounds. No solver state is kept
 between QPs or calls: the same inputs give bit-identical results whatever ran before. A cvxpy
 formulation of the same QP (parameters, DPP: compiled once per N) is ``backend="cvxpy"``.
 """
