@@ -1,6 +1,11 @@
 """F1-NN generation time per lap on one CPU core (Spa, ~7 km, 3500 samples at 2.0 m).
 
     RACEBENCH_DATA=../shared/data python benchmarks/f1nn_speed.py [--track Spa] [--repeat 20]
+    RACEBENCH_DATA=../shared/data python benchmarks/f1nn_speed.py --every-track [--variant direct]
+
+``--every-track``: the whole line (:func:`racebench.f1nn.predict_line`, the vehicle's width) on
+each of the 26 builtin and TUM tracks, median of ``--repeat`` calls after a warm-up per track;
+prints each track and the median and maximum over the tracks.
 
 For each variant with the shipped checkpoints: wall and CPU (process) time of a whole lap through
 :func:`racebench.f1nn.predict_line` (checkpoint choice, features, autoregression, clip), after
@@ -41,8 +46,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--track", default="Spa")
     ap.add_argument("--repeat", type=int, default=20)
+    ap.add_argument("--every-track", action="store_true", help="every builtin and TUM track, one variant")
+    ap.add_argument("--variant", default="direct", help="with --every-track")
     args = ap.parse_args()
     torch.set_num_threads(1)
+    if args.every_track:
+        return every_track(args.variant, args.repeat)
     track = TumTracks().load(args.track, 2.0)
     width = 2.5
     rows = []
@@ -69,6 +78,29 @@ def main() -> None:
         print(f"\nmachine: {model}, {os.cpu_count()} CPUs")
     except (OSError, StopIteration):
         pass
+
+
+def every_track(variant: str, repeat: int) -> None:
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+    from racebench.vehicle import load_vehicle
+
+    vehicles = {}
+    tracks = [BuiltinTracks().load(n, 2.0) for n in BuiltinTracks().names()]
+    tracks += [TumTracks().load(n, 2.0) for n in TumTracks().names()]
+    print(f"variant {variant}; torch threads {torch.get_num_threads()}; load average "
+          f"{os.getloadavg()[0]:.2f} (1 min) at the start\n")
+    print("| track | points | median wall [ms] | min wall [ms] | median CPU [ms] |")
+    print("|---|---|---|---|---|")
+    medians = []
+    for track in tracks:
+        if track.vehicle not in vehicles:
+            vehicles[track.vehicle] = load_vehicle(f"racebench/plugins/vehicles/{track.vehicle}.toml")
+        width = vehicles[track.vehicle].optimization_width_m
+        med, mn, cpu = timed(lambda t=track, w=width: predict_line(t, w, variant), repeat)
+        medians.append(med)
+        print(f"| {track.name} | {track.n_points} | {med:.1f} | {mn:.1f} | {cpu:.1f} |")
+    print(f"\n{len(tracks)} tracks: median {np.median(medians):.1f} ms, max {np.max(medians):.1f} ms; "
+          f"load average {os.getloadavg()[0]:.2f} (1 min) at the end")
 
 
 if __name__ == "__main__":

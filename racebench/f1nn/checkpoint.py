@@ -19,11 +19,12 @@ import torch
 
 from racebench.errors import InputError
 from racebench.f1nn.features import KAPPA_SCALE_M, LENGTH_SCALE_M, SAMPLE_STEP_M, VARIANTS, Windows
+from racebench.f1nn.lapnet import LapNet, LapNetConfig
 from racebench.f1nn.model import F1NN, ModelConfig
 
 FORMAT = "racebench-f1nn"
 VERSION = 1
-REQUIRED_META = ("variant", "windows", "model", "train", "seen", "held_out", "fold", "dataset_hash",
+REQUIRED_META = ("variant", "model", "train", "seen", "held_out", "fold", "dataset_hash",
                  "scales", "width_range_m", "fingerprints", "metrics")
 
 
@@ -37,7 +38,7 @@ class Checkpoint:
     """A loaded, checked checkpoint: the network (eval mode, float32) and its metadata."""
 
     path: Path
-    model: F1NN
+    model: F1NN | LapNet
     meta: dict
     digest: str
     """First 8 hex digits of the file's sha256."""
@@ -64,7 +65,7 @@ class Checkpoint:
         return list(self.meta["seen"])
 
 
-def save_checkpoint(path: Path | str, model: F1NN, meta: dict) -> Path:
+def save_checkpoint(path: Path | str, model: F1NN | LapNet, meta: dict) -> Path:
     """Write ``model`` with ``meta`` (scales filled in); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -113,6 +114,25 @@ def _load(path_s: str, _mtime: int, _size: int) -> Checkpoint:
         raise InputError(f"{path}: unknown variant {meta['variant']!r} in the metadata (known: {', '.join(VARIANTS)})")
     if meta["scales"] != scales():
         raise InputError(f"{path}: feature scales {meta['scales']} differ from this version's {scales()}")
+    model = _model(path, meta)
+    try:
+        model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in state.items()})
+    except (RuntimeError, AttributeError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"{path}: weights do not match the metadata ({first})") from None
+    model.eval()
+    return Checkpoint(path=path, model=model, meta=meta, digest=hashlib.sha256(raw).hexdigest()[:8])
+
+
+def _model(path: Path, meta: dict) -> F1NN | LapNet:
+    """The (untrained) network that ``meta`` describes, checked against its variant and windows."""
+    if meta["variant"] == "direct":
+        try:
+            return LapNet(LapNetConfig(**meta["model"]))
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{path}: bad direct-network metadata ({exc})") from None
+    if "windows" not in meta:
+        raise InputError(f"{path}: checkpoint metadata lacks windows")
     try:
         windows = Windows(**meta["windows"])
         cfg = ModelConfig(**meta["model"])
@@ -124,11 +144,4 @@ def _load(path_s: str, _mtime: int, _size: int) -> Checkpoint:
         raise InputError(f"{path}: metadata mismatch: windows {meta['windows']} / variant {meta['variant']} "
                          f"do not fit the model (H={cfg.history}, F={cfg.future}, T={cfg.target}, "
                          f"channels {cfg.history_channels}/{cfg.future_channels})")
-    model = F1NN(cfg)
-    try:
-        model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in state.items()})
-    except (RuntimeError, AttributeError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise InputError(f"{path}: weights do not match the metadata ({first})") from None
-    model.eval()
-    return Checkpoint(path=path, model=model, meta=meta, digest=hashlib.sha256(raw).hexdigest()[:8])
+    return F1NN(cfg)

@@ -10,8 +10,10 @@ from dataclasses import asdict, dataclass
 
 from racebench.f1nn.features import Windows
 
-AUGMENTATIONS = ("mirror", "reverse")
-"""Copies of the training laps that may be added (:meth:`LapArrays.mirrored`, :meth:`LapArrays.reversed`)."""
+AUGMENTATIONS = ("mirror",)
+"""Copies of the training laps that may be added: the mirror image (:meth:`LapArrays.mirrored`),
+whose expert line is the mirrored line. A lap driven the other way round is *not* augmentation:
+its expert line is not the reversed line (braking zones become exits), docs/f1nn.md."""
 
 
 @dataclass(frozen=True)
@@ -36,6 +38,16 @@ class TrainConfig:
     steps of inference, which start from a centre-line (zero) history."""
     seed: int = 0
     threads: int = 1
+    crop: int = 512
+    """direct: training crops of this many outputs (plus the network's reach each side) [samples]."""
+    crop_batch: int = 16
+    """direct: crops per optimizer step."""
+    dilations: tuple[int, ...] = (1, 2, 4, 8, 16, 32, 64)
+    """direct: one residual convolution (kernel 3) per dilation."""
+    kappa_smooth: tuple[float, ...] = ()
+    """direct: σ [samples] of the smoothed-κ input channels."""
+    members: int = 1
+    """direct: networks trained from seeds seed, seed + 1, …, their lines averaged."""
 
     @property
     def windows(self) -> Windows:
@@ -43,5 +55,16 @@ class TrainConfig:
 
     def to_dict(self) -> dict:
         d = asdict(self)
-        d["augment"] = list(self.augment)
+        for key in ("augment", "dilations", "kappa_smooth"):
+            d[key] = list(d[key])
         return d
+
+
+VARIANT_DEFAULTS = {"direct": dict(channels=32, lr=3e-3, epochs=60, augment=("mirror",))}
+"""Where a variant's defaults differ from :class:`TrainConfig`'s (those of the autoregressive ones)."""
+
+
+def train_config(variant: str, **options) -> TrainConfig:
+    """The training configuration of ``variant``: its defaults, then ``options`` that are not None."""
+    return TrainConfig(**{**VARIANT_DEFAULTS.get(variant, {}), **{k: v for k, v in options.items() if v is not None},
+                          "variant": variant})

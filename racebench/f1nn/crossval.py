@@ -60,9 +60,11 @@ def fold_meta(fold: Fold, tracks: dict[str, ExpertTrack], cfg: TrainConfig, resu
               dataset_hash: str, metrics: dict) -> dict:
     """The metadata of a fold's checkpoint (see :mod:`racebench.f1nn.checkpoint`)."""
     widths = [median_width_m(tracks[n].track.w_left_m, tracks[n].track.w_right_m) for n in fold.train]
+    windows = {} if cfg.variant == "direct" else \
+        {"windows": {"history": cfg.history, "future": cfg.future, "target": cfg.target}}
     return {
-        "variant": cfg.variant, "windows": {"history": cfg.history, "future": cfg.future, "target": cfg.target},
-        "train": cfg.to_dict(), "fold": fold.index, "trained_on": list(fold.train), "validated_on": list(fold.val),
+        "variant": cfg.variant, **windows, "train": cfg.to_dict(), "fold": fold.index,
+        "trained_on": list(fold.train), "validated_on": list(fold.val),
         "seen": list(fold.seen), "held_out": list(fold.held_out), "dataset_hash": dataset_hash,
         "width_range_m": [float(min(widths)), float(max(widths))],
         "fingerprints": {n: tracks[n].fingerprint() for n in tracks},

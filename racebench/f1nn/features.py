@@ -36,7 +36,9 @@ KAPPA_SCALE_M = 50.0
 """κ [rad/m] × this = the κ channel."""
 LENGTH_SCALE_M = 10.0
 """Offsets and border distances [m] / this = their channels."""
-VARIANTS = ("study", "residual")
+VARIANTS = ("study", "residual", "direct")
+"""study: the study's autoregressive network; residual: the same on top of the mc line;
+direct: the whole lap in one convolutional pass (:mod:`racebench.f1nn.lapnet`), no mc line."""
 DEFAULT_VARIANT = "residual"
 """The variant with the lower mean held-out RMSE (docs/f1nn.md, Table I)."""
 
@@ -94,12 +96,13 @@ class LapArrays:
                        w_left_m=self.w_right_m, w_right_m=self.w_left_m,
                        d_mc_m=neg(self.d_mc_m), d_expert_m=neg(self.d_expert_m))
 
-    def reversed(self) -> "LapArrays":
-        """Driven the other way round: order reversed, κ → −κ, borders swapped, d → −d."""
-        rev = (lambda a: None if a is None else -a[::-1].copy())
-        return replace(self, name=self.name + "~reverse", kappa_radpm=-self.kappa_radpm[::-1].copy(),
-                       w_left_m=self.w_right_m[::-1].copy(), w_right_m=self.w_left_m[::-1].copy(),
-                       d_mc_m=rev(self.d_mc_m), d_expert_m=rev(self.d_expert_m))
+
+def periodic_gaussian(values: np.ndarray, sigma_samples: float) -> np.ndarray:
+    """Gaussian filter of a periodic signal (FFT), σ in samples; σ ≤ 0 returns it unchanged."""
+    if sigma_samples <= 0:
+        return values
+    f = np.fft.rfftfreq(len(values))
+    return np.fft.irfft(np.fft.rfft(values) * np.exp(-2 * (np.pi * f * sigma_samples) ** 2), n=len(values))
 
 
 def median_width_m(w_left_m: np.ndarray, w_right_m: np.ndarray) -> float:

@@ -29,7 +29,8 @@ import torch
 from racebench.f1nn.checkpoint import Checkpoint
 from racebench.f1nn.fast import FastDecoder
 from racebench.f1nn.features import (LENGTH_SCALE_M, SAMPLE_STEP_M, LapArrays, Windows, domain_scale,
-                                     median_width_m, window_index)
+                                     median_width_m, periodic_gaussian, window_index)
+from racebench.f1nn.lapnet import lap_features
 from racebench.mincurv import frame_bounds
 from racebench.track import Track
 
@@ -69,19 +70,31 @@ def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.nda
     if ckpt.variant == "residual" and d_mc_m is None:
         raise ValueError("the residual variant needs the mc line d_mc_m")
     sigma = domain_scale(median_width_m(track.w_left_m, track.w_right_m), tuple(ckpt.meta["width_range_m"]))
-    n = max(int(round(track.length_m * sigma / SAMPLE_STEP_M)), 8)
-    s_f = np.arange(n) * (track.length_m / n)  # feature grid, track metres
-    lap = LapArrays(
-        track.name, track.interp(track.kappa_radpm, s_f) / sigma,
-        track.interp(track.w_left_m, s_f) * sigma, track.interp(track.w_right_m, s_f) * sigma,
-        None if d_mc_m is None else track.interp(d_mc_m, s_f) * sigma)
-    line, steps = autoregress(ckpt.model, lap.geometry(ckpt.variant), ckpt.windows, chains)
-    line = periodic_lowpass(periodic_gaussian(line, smooth_samples), SAMPLE_STEP_M, SMOOTH_CUTOFF_M)
+    s_f, lap = feature_lap(track, sigma, d_mc_m)
+    if ckpt.variant == "direct":  # one pass over the whole lap: no seams to smooth
+        line, steps = ckpt.model.lap(lap_features(lap.kappa_radpm, lap.w_left_m, lap.w_right_m,
+                                                  ckpt.model.cfg.kappa_smooth)), 1
+    else:
+        line, steps = autoregress(ckpt.model, lap.geometry(ckpt.variant), ckpt.windows, chains)
+        line = periodic_gaussian(line, smooth_samples)
+    line = periodic_lowpass(line, SAMPLE_STEP_M, SMOOTH_CUTOFF_M)
     d = periodic_interp(s_f, line * LENGTH_SCALE_M / sigma, track.length_m, track.s_m)
     d = d * (ckpt.meta.get("output_gain", 1.0) if gain is None else gain)
     if ckpt.variant == "residual":
         d = d + d_mc_m
-    return Prediction(into_corridor(track, d, width_m, CORRIDOR_REACH_M / sigma), sigma, n, steps)
+    return Prediction(into_corridor(track, d, width_m, CORRIDOR_REACH_M / sigma), sigma, lap.n, steps)
+
+
+def feature_lap(track: Track, sigma: float, d_mc_m: np.ndarray | None = None) -> tuple[np.ndarray, LapArrays]:
+    """The feature grid (track metres) and the lap on it in the F1 domain (σ: domain scale):
+    κ / σ, border distances (and the mc line) × σ, every 2.0 m of the F1 domain."""
+    n = max(int(round(track.length_m * sigma / SAMPLE_STEP_M)), 8)
+    s_f = np.arange(n) * (track.length_m / n)
+    lap = LapArrays(
+        track.name, track.interp(track.kappa_radpm, s_f) / sigma,
+        track.interp(track.w_left_m, s_f) * sigma, track.interp(track.w_right_m, s_f) * sigma,
+        None if d_mc_m is None else track.interp(d_mc_m, s_f) * sigma)
+    return s_f, lap
 
 
 @torch.inference_mode()
@@ -133,14 +146,6 @@ def _fast_decoder(model) -> FastDecoder:
         fast = FastDecoder(model)
         object.__setattr__(model, "_fast_decoder", fast)
     return fast
-
-
-def periodic_gaussian(values: np.ndarray, sigma_samples: float) -> np.ndarray:
-    """Gaussian filter of a periodic signal (FFT), σ in samples; σ ≤ 0 returns it unchanged."""
-    if sigma_samples <= 0:
-        return values
-    f = np.fft.rfftfreq(len(values))
-    return np.fft.irfft(np.fft.rfft(values) * np.exp(-2 * (np.pi * f * sigma_samples) ** 2), n=len(values))
 
 
 def periodic_lowpass(values: np.ndarray, step_m: float, cutoff_m: float) -> np.ndarray:

@@ -24,7 +24,7 @@ def tiny_checkpoints(tiny_tracks, tmp_path_factory):
     """A checkpoint dir like the shipped one: fold 0 holds Gamma out, 'all' saw everything."""
     root = tmp_path_factory.mktemp("ckpts")
     out = {}
-    for variant in ("study", "residual"):
+    for variant in ("study", "residual", "direct"):
         cfg = tiny_config(variant=variant)
         for fold in (Fold(0, ("Alpha",), ("Beta",), ("Gamma",)), Fold("all", ("Alpha", "Gamma"), ("Beta",), ())):
             res = train_model([tiny_tracks[n].lap() for n in fold.train], [tiny_tracks[n].lap() for n in fold.val], cfg)

@@ -9,7 +9,8 @@ from racebench.f1nn.train import TrainConfig
 from racebench.mincurv import min_curvature
 from racebench.track import Track
 
-TINY = dict(history=8, future=8, target=4, channels=8, hidden=16, epochs=2, batch=32, stride=2, augment=("mirror",))
+TINY = dict(history=8, future=8, target=4, channels=8, hidden=16, epochs=2, batch=32, stride=2, augment=("mirror",),
+            crop=64, crop_batch=4, dilations=(1, 2, 4))
 
 
 def wavy_track(name: str, radius_m: float = 150.0, lobes: int = 3, amp: float = 0.25, half_width_m: float = 6.0,

@@ -8,7 +8,7 @@ from racebench.f1nn.inference import autoregress, clip_to_corridor, predict_trac
 from .helpers import expert_track, wavy_track
 
 
-@pytest.mark.parametrize("variant", ["study", "residual"])
+@pytest.mark.parametrize("variant", ["study", "residual", "direct"])
 def test_prediction_closes_the_lap_and_stays_inside(tiny_checkpoints, variant):
     track = wavy_track("Other", radius_m=200.0, lobes=6, amp=0.1)
     line = predict_line(track, 2.5, variant, directory=tiny_checkpoints)
@@ -73,3 +73,25 @@ def test_into_corridor_bends_away_from_a_limit_instead_of_notching():
     rough = lambda x: np.abs(np.diff(x, 2)).max()  # noqa: E731
     assert rough(pulled) < 0.5 * rough(clipped)
     assert np.abs(pulled - d).max() < 0.6  # pulled back by about the excess, not more
+
+
+def test_direct_pass_is_periodic_and_matches_a_crop(tiny_checkpoints, tiny_tracks):
+    """One pass over the periodically padded lap: rotating the lap rotates the line, and a crop
+    of L + 2R samples gives the same L outputs as the whole lap (what training sees)."""
+    from racebench.f1nn.lapnet import lap_features
+
+    ckpt = load_checkpoint(tiny_checkpoints / "direct-fold0.pt")
+    net = ckpt.model
+    lap = tiny_tracks["Gamma"].lap()
+    x = lap_features(lap.kappa_radpm, lap.w_left_m, lap.w_right_m, net.cfg.kappa_smooth)
+    line = net.lap(x)
+    assert line.shape == (lap.n,) and np.all(np.isfinite(line))
+    assert np.allclose(net.lap(np.roll(x, 37, axis=1)), np.roll(line, 37), atol=1e-5)
+    r = net.cfg.reach
+    import torch
+
+    with torch.no_grad():
+        crop = net(torch.from_numpy(np.ascontiguousarray(x[:, 100 - r: 150 + r]))[None])[0].numpy()
+    assert np.allclose(crop, line[100:150], atol=1e-5)
+    pred = predict_track(ckpt, tiny_tracks["Gamma"].track, 2.5)
+    assert pred.steps == 1

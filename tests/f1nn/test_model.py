@@ -41,9 +41,8 @@ def test_window_shapes_and_wrap():
     assert np.allclose(t[1], np.arange(3, 5) / 10)
 
 
-def test_mirror_and_reverse_flip_signs():
+def test_mirror_flips_signs_and_swaps_borders():
     n = 10
     lap = LapArrays("x", np.linspace(-0.01, 0.02, n), np.full(n, 5.0), np.full(n, 7.0), np.ones(n), np.arange(n, dtype=float))
-    m, r = lap.mirrored(), lap.reversed()
+    m = lap.mirrored()
     assert np.allclose(m.kappa_radpm, -lap.kappa_radpm) and np.allclose(m.w_left_m, 7.0) and np.allclose(m.d_expert_m, -lap.d_expert_m)
-    assert np.allclose(r.kappa_radpm, -lap.kappa_radpm[::-1]) and np.allclose(r.d_expert_m, -lap.d_expert_m[::-1])

@@ -86,3 +86,30 @@ def test_bench_run_with_f1nn(tmp_path):
     row = pd.read_parquet(tmp_path / "r" / "results.parquet").iloc[0]
     assert (row.initializer, row.status) == ("f1nn", "ok") and row.lap_time_s > 0
     assert row.seed_fold == "all" and row.seed_checkpoint  # what made the seed, in the row
+
+
+def _every_builtin_and_tum_track():
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+    from racebench.plugins.tracks.tum import TumTracks
+
+    yield from (BuiltinTracks().load(n, 2.0) for n in BuiltinTracks().names())
+    yield from (TumTracks().load(n, 2.0) for n in TumTracks().names())
+
+
+@pytest.mark.skipif(not select.shipped("direct")[1], reason="no direct checkpoints shipped")
+def test_direct_line_stays_inside_the_corridor_on_every_builtin_and_tum_track(shared_data):
+    from racebench.f1nn.inference import clip_to_corridor
+    from racebench.vehicle import load_vehicle
+
+    from ..conftest import VEHICLES
+
+    init, checked = F1nnInitializer(), 0
+    for track in _every_builtin_and_tum_track():
+        vehicle = load_vehicle(VEHICLES / f"{track.vehicle}.toml")
+        line = init.generate(track, vehicle, {"variant": "direct", "checkpoint": "auto"})
+        half = vehicle.optimization_width_m / 2
+        assert np.all(line.d_m <= track.w_left_m - half + 1e-9), track.name
+        assert np.all(line.d_m >= -track.w_right_m + half - 1e-9), track.name
+        assert np.array_equal(clip_to_corridor(track, line.d_m, 2 * half), line.d_m), track.name  # frame bounds too
+        checked += 1
+    assert checked >= 26

@@ -44,3 +44,21 @@ def test_folds_hold_out_every_track_at_least_once():
         assert not set(f.held_out) & set(f.seen) and len(f.val) == 2
         assert set(f.held_out) | set(f.seen) == set(names)
     assert np.all([make_folds(names) == folds])
+
+
+def test_direct_training_lowers_the_loss_and_is_deterministic(tiny_tracks):
+    from racebench.f1nn.train import _lap_data, _lap_val_loss
+
+    cfg = tiny_config(variant="direct", epochs=6, members=2, lr=1e-2)
+    laps = [tiny_tracks["Alpha"].lap(), tiny_tracks["Gamma"].lap()]
+    torch.manual_seed(cfg.seed)
+    before = build_model(cfg)
+    data = _lap_data(laps, before.cfg)
+    res = train_model(laps, [tiny_tracks["Beta"].lap()], cfg)
+    loss = lambda m: np.mean([_lap_val_loss(member, data, m.cfg.reach) for member in m.members])  # noqa: E731
+    assert loss(res.model) < 0.5 * loss(before)
+    assert [r["epoch"] for r in res.history] == list(range(1, 7)) and 1 <= res.best_epoch <= 6
+    again = train_model(laps, [tiny_tracks["Beta"].lap()], cfg).model.state_dict()
+    assert all(torch.equal(v, again[k]) for k, v in res.model.state_dict().items())
+    a, b = res.model.members  # two members from two seeds
+    assert not torch.equal(a.inp.weight, b.inp.weight)

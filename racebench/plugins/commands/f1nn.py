@@ -17,14 +17,16 @@ from rich.table import Table
 from racebench import hookimpl, limits
 from racebench.data import cache_dir
 from racebench.errors import InputError
-from racebench.f1nn.config import AUGMENTATIONS, TrainConfig
+from racebench.f1nn.config import AUGMENTATIONS, VARIANT_DEFAULTS, TrainConfig, train_config
 from racebench.f1nn.features import VARIANTS
 from racebench.harness.progress import Steps
 
 DEFAULTS = TrainConfig()
 
 
-def _augment(value: str) -> tuple[str, ...]:
+def _augment(value: str | None) -> tuple[str, ...] | None:
+    if value is None:
+        return None
     parts = tuple(p for p in value.replace("+", ",").split(",") if p and p != "none")
     bad = [p for p in parts if p not in AUGMENTATIONS]
     if bad:
@@ -59,16 +61,19 @@ def _check_stride(stride: int, tracks: dict) -> None:
 
 
 @click.command("train")
-@click.option("--variant", type=click.Choice(VARIANTS + ("both",)), default="both", show_default=True,
-              help="the model variant to train (docs/f1nn.md); both: each of them")
+@click.option("--variant", type=click.Choice(VARIANTS + ("all",)), default="all", show_default=True,
+              help="the model variant to train (docs/f1nn.md); all: each of them")
 @click.option("--history", type=click.IntRange(1), default=DEFAULTS.history, show_default=True,
               help=f"history window [2 m samples] (at most {limits.MAX_F1NN_WINDOW}, as --future and --target)")
 @click.option("--future", type=click.IntRange(1), default=DEFAULTS.future, show_default=True, help="future window [samples]")
 @click.option("--target", type=click.IntRange(1), default=DEFAULTS.target, show_default=True, help="target window T ≤ future [samples]")
-@click.option("--epochs", type=click.IntRange(1), default=DEFAULTS.epochs, show_default=True,
-              help="passes over the training windows")
+@click.option("--epochs", type=click.IntRange(1), default=None,
+              help=f"passes over the training laps (default: {DEFAULTS.epochs}; "
+                   f"direct: {VARIANT_DEFAULTS['direct']['epochs']})")
 @click.option("--stride", type=click.IntRange(1), default=DEFAULTS.stride, show_default=True, help="training windows every N samples")
-@click.option("--augment", default=",".join(DEFAULTS.augment) or "none", show_default=True, help="none, mirror, reverse or mirror,reverse")
+@click.option("--augment", default=None,
+              help="none or mirror (default: none; direct: mirror); a lap driven the other way round "
+                   "is no augmentation (its expert line is not the reversed line)")
 @click.option("--noise", "history_noise_m", type=click.FloatRange(0), default=DEFAULTS.history_noise_m, show_default=True, help="history line noise [m]")
 @click.option("--seed", type=int, default=DEFAULTS.seed, show_default=True,
               help="random seed of the initial weights and the shuffling")
@@ -101,12 +106,12 @@ def train(variant, history, future, target, epochs, stride, augment, history_noi
     console.print(f"loading {len(names)} dataset tracks and their mc lines …")
     tracks = {t.name: t for t in load_expert_tracks(names, dataset_dir, F1_WIDTH_M)}
     _check_stride(stride, tracks)
-    variants = VARIANTS if variant == "both" else (variant,)
+    variants = VARIANTS if variant == "all" else (variant,)
     n_models = (len(folds) if folds else len(make_folds(names, seed=seed))) + (0 if no_all_tracks else 1)
     for v in variants:
-        cfg = TrainConfig(variant=v, history=history, future=future, target=target, epochs=epochs, stride=stride,
-                          augment=_augment(augment), history_noise_m=history_noise_m, seed=seed)
-        with Steps(console, n_models * epochs, v, every=epochs) as steps:  # in a log: a line per model
+        cfg = train_config(v, history=history, future=future, target=target, epochs=epochs, stride=stride,
+                           augment=_augment(augment), history_noise_m=history_noise_m, seed=seed)
+        with Steps(console, n_models * cfg.epochs, v, every=cfg.epochs) as steps:  # in a log: a line per model
 
             def on_epoch(fold, row):
                 what = f"{v} fold {fold}: train {row['train_loss']:.3f} val {row['val_loss']:.3f}"

@@ -16,10 +16,11 @@ from racebench.raceline import Raceline
 
 class F1nnInitializer:
     name = "f1nn"
-    description = "F1-NN: learned expert-like line from track geometry (TCN + attention, leave-track-out checkpoints)"
+    description = "F1-NN: learned expert-like line from track geometry (leave-track-out checkpoints)"
     options = (
-        Option("variant", str, DEFAULT_VARIANT, "study | residual (d_expert − d_mc on top of the mc line)",
-               choices=VARIANTS),
+        Option("variant", str, DEFAULT_VARIANT,
+               "direct (whole lap in one pass, no mc line) | study (autoregressive) | "
+               "residual (d_expert − d_mc on top of the mc line)", choices=VARIANTS),
         Option("checkpoint", str, "auto",
                "checkpoint file or 'auto' (held-out fold for dataset tracks, all-tracks elsewhere)"),
     )

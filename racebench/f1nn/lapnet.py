@@ -1,0 +1,107 @@
+"""The ``direct`` F1-NN: the whole lap's line in one pass of a dilated convolution stack.
+
+No autoregression and no mc line: d(s) at every sample is a function of the geometry within
+±R samples (R = Σ dilations, kernel 3). Each layer adds ``relu(conv(h))`` to its input (a
+residual stack without normalization), so the same weights run on a training crop of L + 2R
+samples (L outputs, "valid" convolutions) and on a whole lap padded periodically by R samples
+on either side (N outputs, one per sample; the lap closes by construction).
+
+Inputs (:func:`lap_features`, on the 2.0 m grid of :mod:`racebench.f1nn.features`): κ × 50 m,
+b_left / 10 m, b_right / 10 m and κ smoothed by periodic Gaussians of σ = ``kappa_smooth``
+samples (× 50 m × √σ, so that every channel has a similar spread): the corner as a whole at
+several scales besides its local shape. The output is d / 10 m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from racebench.f1nn.features import KAPPA_SCALE_M, LENGTH_SCALE_M, periodic_gaussian
+
+
+@dataclass(frozen=True)
+class LapNetConfig:
+    """Sizes of the direct network and the smoothing scales of its κ channels [2 m samples]."""
+
+    channels: int = 32
+    dilations: tuple[int, ...] = (1, 2, 4, 8, 16, 32, 64)
+    kappa_smooth: tuple[float, ...] = ()
+    members: int = 1
+    """Independently trained networks (seeds) whose lines are averaged."""
+
+    def __post_init__(self):
+        object.__setattr__(self, "dilations", tuple(int(d) for d in self.dilations))
+        object.__setattr__(self, "kappa_smooth", tuple(float(s) for s in self.kappa_smooth))
+        if self.channels < 1 or self.members < 1 or not self.dilations or min(self.dilations) < 1 \
+                or any(s <= 0 for s in self.kappa_smooth):
+            raise ValueError(f"bad direct-network sizes {self}")
+
+    @property
+    def in_channels(self) -> int:
+        return 3 + len(self.kappa_smooth)
+
+    @property
+    def reach(self) -> int:
+        """R: samples each side that one output depends on."""
+        return sum(self.dilations)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["dilations"], d["kappa_smooth"] = list(self.dilations), list(self.kappa_smooth)
+        return d
+
+
+def lap_features(kappa_radpm: np.ndarray, w_left_m: np.ndarray, w_right_m: np.ndarray,
+                 kappa_smooth: tuple[float, ...]) -> np.ndarray:
+    """Scaled input channels (C, N) of a closed lap on the feature grid."""
+    k = np.asarray(kappa_radpm, float)
+    cols = [k * KAPPA_SCALE_M, np.asarray(w_left_m) / LENGTH_SCALE_M, np.asarray(w_right_m) / LENGTH_SCALE_M]
+    cols += [periodic_gaussian(k, s) * KAPPA_SCALE_M * np.sqrt(s) for s in kappa_smooth]
+    return np.stack(cols).astype(np.float32)
+
+
+class ConvStack(nn.Module):
+    """(B, C_in, L + 2R) → (B, L): 1×1 in, residual dilated convolutions, 1×1 out."""
+
+    def __init__(self, cfg: LapNetConfig):
+        super().__init__()
+        self.inp = nn.Conv1d(cfg.in_channels, cfg.channels, 1)
+        self.convs = nn.ModuleList(nn.Conv1d(cfg.channels, cfg.channels, 3, dilation=d) for d in cfg.dilations)
+        self.out = nn.Conv1d(cfg.channels, 1, 1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h = self.inp(x)
+        for conv in self.convs:
+            d = conv.dilation[0]
+            h = h[:, :, d:-d] + F.relu(conv(h))
+        return self.out(h)[:, 0]
+
+
+class LapNet(nn.Module):
+    """``members`` conv stacks; :meth:`forward` averages them, :meth:`lap` runs a whole lap."""
+
+    def __init__(self, cfg: LapNetConfig):
+        super().__init__()
+        self.cfg = cfg
+        self.members = nn.ModuleList(ConvStack(cfg) for _ in range(cfg.members))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.stack([m(x) for m in self.members]).mean(0)
+
+    @torch.inference_mode()
+    def lap(self, features: np.ndarray) -> np.ndarray:
+        """Scaled line (N,) of a closed lap from its features (C, N), padded periodically."""
+        r, n = self.cfg.reach, features.shape[1]
+        idx = np.arange(-r, n + r) % n
+        return self(torch.from_numpy(np.ascontiguousarray(features[:, idx]))[None])[0].numpy().astype(float)
+
+
+def lap_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Mean squared error of the scaled offsets (the direct variant's loss; see docs/f1nn.md for
+    the curvature- and corridor-aware losses that were measured and not kept)."""
+    return F.mse_loss(pred, target)
