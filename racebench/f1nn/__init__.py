@@ -5,13 +5,14 @@ the harness or the plugins. Modules, one job each:
 
 ``features``    per-sample inputs on the 2.0 m grid, domain scaling, windows
 ``model``       the network (TCN encoders, fusion, attention, MLP) and the loss
+``lapnet``      the ``direct`` variant's network: the whole lap in one convolutional pass
 ``fast``        the decode step rearranged for fast inference (same numbers)
 ``data``        dataset tracks → training laps (expert line, mc line)
 ``config``      what decides a training run (plain data: no torch)
 ``train``       one training run (seeded, deterministic on CPU)
 ``crossval``    leave-3-tracks-out folds, scoring against the expert line
 ``checkpoint``  checkpoint files with checked metadata
-``inference``   autoregressive prediction of a whole lap
+``inference``   prediction of a whole lap (autoregressive, or the direct pass)
 ``select``      the leave-track-out rule: which checkpoint may predict a track
 ``api``         :func:`predict_line`: all of the above in one call
 ``cli``         ``bench train``

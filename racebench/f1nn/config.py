@@ -48,6 +48,8 @@ class TrainConfig:
     """direct: σ [samples] of the smoothed-κ input channels."""
     members: int = 1
     """direct: networks trained from seeds seed, seed + 1, …, their lines averaged."""
+    symmetric: bool = False
+    """direct: mirror-equivariant network, d = (f(x) − f(mirror x)) / 2."""
 
     @property
     def windows(self) -> Windows:

@@ -33,6 +33,9 @@ class LapNetConfig:
     kappa_smooth: tuple[float, ...] = ()
     members: int = 1
     """Independently trained networks (seeds) whose lines are averaged."""
+    symmetric: bool = False
+    """Mirror-equivariant by construction: d = (f(x) − f(mirror x)) / 2, so that a mirrored track
+    gets exactly the mirrored line (:func:`mirror_features`)."""
 
     def __post_init__(self):
         object.__setattr__(self, "dilations", tuple(int(d) for d in self.dilations))
@@ -65,6 +68,11 @@ def lap_features(kappa_radpm: np.ndarray, w_left_m: np.ndarray, w_right_m: np.nd
     return np.stack(cols).astype(np.float32)
 
 
+def mirror_features(x: torch.Tensor) -> torch.Tensor:
+    """The features (B, C, L) of the mirror image: κ channels negated, the borders swapped."""
+    return torch.cat([-x[:, :1], x[:, 2:3], x[:, 1:2], -x[:, 3:]], dim=1)
+
+
 class ConvStack(nn.Module):
     """(B, C_in, L + 2R) → (B, L): 1×1 in, residual dilated convolutions, 1×1 out."""
 
@@ -78,8 +86,18 @@ class ConvStack(nn.Module):
         h = self.inp(x)
         for conv in self.convs:
             d = conv.dilation[0]
-            h = h[:, :, d:-d] + F.relu(conv(h))
+            h = h[:, :, d:-d] + F.relu(dilated_conv(conv, h))
         return self.out(h)[:, 0]
+
+
+def dilated_conv(conv: nn.Conv1d, h: torch.Tensor) -> torch.Tensor:
+    """``conv(h)`` (kernel 3, no padding) as three matmuls over shifted slices: the same numbers
+    up to rounding, several times faster on a CPU than torch's path for dilated convolutions
+    (``slow_conv_dilated2d``), in training and in the one pass over a lap."""
+    d, w = conv.dilation[0], conv.weight
+    n = h.shape[2] - 2 * d
+    y = w[:, :, 0] @ h[:, :, :n] + w[:, :, 1] @ h[:, :, d: d + n] + w[:, :, 2] @ h[:, :, 2 * d:]
+    return y + conv.bias[:, None]
 
 
 class LapNet(nn.Module):
@@ -91,7 +109,7 @@ class LapNet(nn.Module):
         self.members = nn.ModuleList(ConvStack(cfg) for _ in range(cfg.members))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return torch.stack([m(x) for m in self.members]).mean(0)
+        return torch.stack([member_forward(m, x, self.cfg.symmetric) for m in self.members]).mean(0)
 
     @torch.inference_mode()
     def lap(self, features: np.ndarray) -> np.ndarray:
@@ -99,6 +117,13 @@ class LapNet(nn.Module):
         r, n = self.cfg.reach, features.shape[1]
         idx = np.arange(-r, n + r) % n
         return self(torch.from_numpy(np.ascontiguousarray(features[:, idx]))[None])[0].numpy().astype(float)
+
+
+def member_forward(member: ConvStack, x: torch.Tensor, symmetric: bool) -> torch.Tensor:
+    """One member's line; mirror-symmetrized if ``symmetric``."""
+    if not symmetric:
+        return member(x)
+    return 0.5 * (member(x) - member(mirror_features(x)))
 
 
 def lap_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:

@@ -20,7 +20,7 @@ import torch
 
 from racebench.f1nn.config import AUGMENTATIONS, TrainConfig
 from racebench.f1nn.features import LENGTH_SCALE_M, LapArrays, training_windows
-from racebench.f1nn.lapnet import LapNet, LapNetConfig, lap_features, lap_loss
+from racebench.f1nn.lapnet import LapNet, LapNetConfig, lap_features, lap_loss, member_forward
 from racebench.f1nn.model import F1NN, ModelConfig, f1nn_loss
 
 @dataclass
@@ -128,7 +128,7 @@ def _n_windows(laps: list[LapArrays], stride: int) -> int:
 
 def lapnet_config(cfg: TrainConfig) -> LapNetConfig:
     return LapNetConfig(channels=cfg.channels, dilations=cfg.dilations, kappa_smooth=cfg.kappa_smooth,
-                        members=cfg.members)
+                        members=cfg.members, symmetric=cfg.symmetric)
 
 
 def _lap_data(laps: list[LapArrays], net: LapNetConfig) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -179,13 +179,13 @@ def _train_member(member, data, val_data, cfg: TrainConfig, rng, reach: int) -> 
             x = torch.from_numpy(np.stack([data[i][0][:, (s + offsets) % data[i][0].shape[1]] for i, s in pick]))
             y = torch.from_numpy(np.stack([data[i][1][(s + offsets[reach:-reach]) % len(data[i][1])] for i, s in pick]))
             opt.zero_grad(set_to_none=True)
-            loss = lap_loss(member(x), y)
+            loss = lap_loss(member_forward(member, x, cfg.symmetric), y)
             loss.backward()
             opt.step()
             sched.step()
             total += float(loss.detach()) * len(pick)
         row = {"epoch": epoch, "train_loss": total / len(crops),
-               "val_loss": _lap_val_loss(member, val_data, reach) if val_data else float("nan")}
+               "val_loss": _lap_val_loss(member, val_data, reach, cfg.symmetric) if val_data else float("nan")}
         history.append(row)
         score = row["val_loss"] if val_data else row["train_loss"]
         if score < best[0]:
@@ -195,13 +195,13 @@ def _train_member(member, data, val_data, cfg: TrainConfig, rng, reach: int) -> 
 
 
 @torch.no_grad()
-def _lap_val_loss(member, val_data, reach: int) -> float:
+def _lap_val_loss(member, val_data, reach: int, symmetric: bool = False) -> float:
     """The loss over whole validation laps (padded periodically), sample-weighted."""
     member.eval()
     total = count = 0
     for x, y in val_data:
         idx = np.arange(-reach, len(y) + reach) % len(y)
-        total += float(lap_loss(member(torch.from_numpy(np.ascontiguousarray(x[:, idx]))[None]),
+        total += float(lap_loss(member_forward(member, torch.from_numpy(np.ascontiguousarray(x[:, idx]))[None], symmetric),
                                 torch.from_numpy(y)[None])) * len(y)
         count += len(y)
     return total / count

@@ -43,8 +43,10 @@ SHIPPED = sorted(select.CHECKPOINT_DIR.glob("*.pt"))
 @pytest.mark.skipif(not SHIPPED, reason="no checkpoints shipped in racebench/f1nn/checkpoints")
 def test_shipped_checkpoints_are_small_consistent_and_hold_every_track_out():
     assert sum(p.stat().st_size for p in SHIPPED) < 5e6
-    for variant in ("study", "residual"):
+    for variant in ("study", "residual", "direct"):
         full_path, folds = select.shipped(variant)
+        if variant == "direct" and not folds:
+            continue
         full = load_checkpoint(full_path, variant)
         names = set(full.seen)
         held = set()
