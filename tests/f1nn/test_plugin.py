@@ -90,23 +90,24 @@ def test_bench_run_with_f1nn(tmp_path):
     assert row.seed_fold == "all" and row.seed_checkpoint  # what made the seed, in the row
 
 
-def _every_builtin_and_tum_track():
+def _every_builtin_and_tum_track(tum_track):
     from racebench.plugins.tracks.builtin import BuiltinTracks
     from racebench.plugins.tracks.tum import TumTracks
 
     yield from (BuiltinTracks().load(n, 2.0) for n in BuiltinTracks().names())
-    yield from (TumTracks().load(n, 2.0) for n in TumTracks().names())
+    yield from (tum_track(n) for n in TumTracks().names())
 
 
+@pytest.mark.filterwarnings("ignore::racebench.errors.Notice")  # the figure-eight's crossover
 @pytest.mark.skipif(not select.shipped("direct")[1], reason="no direct checkpoints shipped")
-def test_direct_line_stays_inside_the_corridor_on_every_builtin_and_tum_track(shared_data):
+def test_direct_line_stays_inside_the_corridor_on_every_builtin_and_tum_track(tum_track):
     from racebench.f1nn.inference import clip_to_corridor
     from racebench.vehicle import load_vehicle
 
     from ..conftest import VEHICLES
 
     init, checked = F1nnInitializer(), 0
-    for track in _every_builtin_and_tum_track():
+    for track in _every_builtin_and_tum_track(tum_track):
         vehicle = load_vehicle(VEHICLES / f"{track.vehicle}.toml")
         line = init.generate(track, vehicle, {"variant": "direct", "checkpoint": "auto"})
         half = vehicle.optimization_width_m / 2
