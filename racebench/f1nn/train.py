@@ -7,6 +7,10 @@ a share ``history_dropout`` of the windows its oldest part is zeroed: the networ
 recover from its own errors and to start from the centre-line history of inference, instead of
 only continuing a perfect history. The validation loss is the same loss on the validation laps' windows (teacher forcing,
 stride T), evaluated after each epoch; the weights of the best epoch are kept.
+
+The ``direct`` variant (:mod:`racebench.f1nn.lapnet`) trains on crops of whole laps instead of
+windows, with the squared error of d; its validation loss is taken over whole validation laps
+(:func:`_train_direct`).
 """
 
 from __future__ import annotations
