@@ -7,13 +7,39 @@ from typing import Any, Protocol, runtime_checkable
 
 from racebench.options import Option
 from racebench.raceline import Raceline
+from racebench.solution import StoredSolution
 from racebench.track import Track
 from racebench.vehicle import Vehicle
 
 
+@dataclass
+class InitialGuess:
+    """A seed that is more than a line: the line and, optionally, a solver's stored solution
+    (primal values with or without multipliers, :class:`racebench.solution.StoredSolution`).
+
+    An initializer may return one instead of a plain :class:`Raceline`. A solver that can restart
+    from the solution (``takes_initial_guess = True``, as ``mintime``) receives the whole guess;
+    every other solver receives ``line``, the seed file is ``line`` either way, and ``line.info``
+    goes into the row (``seed_*``; ``warm`` records its source run there as ``seed_source``).
+    """
+
+    line: Raceline
+    solution: StoredSolution | None = None
+
+
+def seed_line(seed: Raceline | InitialGuess) -> Raceline:
+    """The line of a seed, whichever of the two an initializer returned."""
+    return seed.line if isinstance(seed, InitialGuess) else seed
+
+
 @runtime_checkable
 class Initializer(Protocol):
-    """Makes a seed line for a track: ``cl``, ``mc``, ``gt``, a neural network..."""
+    """Makes a seed line for a track: ``cl``, ``mc``, ``gt``, a neural network...
+
+    ``generate`` returns a :class:`Raceline` or an :class:`InitialGuess` (a line with a solver's
+    stored state). An initializer that reads earlier results sets ``uses_results_folder = True``:
+    the runner then adds the run's results folder to its options under :data:`RESULTS_FOLDER`
+    (a reserved key, never a declared option, never in the run key)."""
 
     name: str
     description: str
@@ -23,11 +49,15 @@ class Initializer(Protocol):
     def skip_reason(self, track: Track, vehicle: Vehicle) -> str | None:
         """Why this initializer declines the combination, or None to run it."""
 
-    def generate(self, track: Track, vehicle: Vehicle, options: dict[str, Any]) -> Raceline:
+    def generate(self, track: Track, vehicle: Vehicle, options: dict[str, Any]) -> Raceline | InitialGuess:
         """The seed line on ``track``'s grid. Its wall time is recorded as generation time.
 
         ``options`` holds a typed value for each of its declared options, defaults filled in.
         """
+
+
+RESULTS_FOLDER = "_results_folder"
+"""The options key under which an initializer with ``uses_results_folder`` gets the run's folder."""
 
 
 @dataclass
@@ -46,6 +76,9 @@ class SolverResult:
     """Further scalars for the results row."""
     history: list[dict[str, float]] = field(default_factory=list)
     """Per-iteration convergence (e.g. ``iter, objective, inf_pr, inf_du``) for plots."""
+    solution: StoredSolution | None = None
+    """The solver's own state to restart from (``mintime``: primal, multipliers, grid); stored as
+    ``lines/<key>.solution.npz`` beside an ok run's line."""
 
 
 @runtime_checkable
@@ -61,7 +94,10 @@ class Solver(Protocol):
         """Why this solver declines the combination, or None to run it."""
 
     def solve(self, seed: Raceline, vehicle: Vehicle, options: dict[str, Any]) -> SolverResult:
-        """Solve from ``seed``; ``options`` as for :meth:`Initializer.generate`."""
+        """Solve from ``seed``; ``options`` as for :meth:`Initializer.generate`.
+
+        A solver with ``takes_initial_guess = True`` may get an :class:`InitialGuess` instead of
+        a line (when the initializer returned one that carries a solution)."""
 
 
 @runtime_checkable

@@ -267,5 +267,12 @@ def load_vehicle(path: Path | str) -> Vehicle:
     return vehicle_from_dict(doc, where=str(path))
 
 
+def parameter_hash(vehicle: Vehicle) -> str:
+    """A short hash of every parameter (the vehicle part of a run key; a stored solution's car)."""
+    import hashlib
+
+    return hashlib.sha256(repr(vehicle).encode()).hexdigest()[:12]
+
+
 def vehicle_fields() -> list[str]:
     return [f.name for f in fields(Vehicle)]

@@ -9,6 +9,7 @@ import pytest
 from racebench import Raceline, Track, Vehicle
 from racebench.harness.plugins import NAME_PATTERN, load_registry
 from racebench.options import Option, resolve
+from racebench.types import RESULTS_FOLDER, seed_line
 
 REGISTRY = load_registry()
 FAST = {"mintime": {"step_m": "25", "verify": "false"}}
@@ -25,7 +26,7 @@ def test_every_plugin_loaded():
 
 
 @pytest.mark.parametrize("name", sorted(REGISTRY.initializers))
-def test_initializer_contract(name, small_track):
+def test_initializer_contract(name, small_track, tmp_path):
     init = REGISTRY.initializers[name]
     assert NAME_PATTERN.match(init.name) and init.description
     assert all(isinstance(o, Option) and o.help for o in init.options)
@@ -33,7 +34,10 @@ def test_initializer_contract(name, small_track):
     reason = init.skip_reason(small_track, f1)
     assert reason is None or (isinstance(reason, str) and reason)
     if reason is None:
-        line = init.generate(small_track, f1, resolve(init))
+        options = resolve(init, {"fallback": "cl"} if name == "warm" else {})
+        if getattr(init, "uses_results_folder", False):  # as the runner gives it (an empty folder here)
+            options[RESULTS_FOLDER] = str(tmp_path)
+        line = seed_line(init.generate(small_track, f1, options))
         assert isinstance(line, Raceline) and line.d_m.shape == small_track.s_m.shape
         assert np.all(np.isfinite(line.d_m))
         half = f1.optimization_width_m / 2

@@ -28,7 +28,7 @@ from racebench.harness.progress import Steps
 from racebench.harness.plugins import load_registry
 from racebench.harness.records import Status
 from racebench.harness.results import ResultStore
-from racebench.harness.runner import run_plan
+from racebench.harness.runner import run_plan, source_problems
 from racebench.text import format_cell
 from racebench.track import DEFAULT_STEP_M
 
@@ -295,6 +295,9 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
     if any(changed):  # a plugin prepared data the tracks carry (expert lines): load them again
         reg.loaded_tracks.clear()
         plan = make_plan()
+    problems = source_problems(plan, reg, store.root)
+    if problems:  # a warm start with nothing to start from: one line, before any run
+        raise InputError(problems[0] + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""))
     for notice in plan.notices:
         console.print(f"[yellow]notice:[/] {escape(notice)}", highlight=False)
     from racebench.harness.executors import ExecutorStopped
@@ -444,9 +447,11 @@ def summary_table(records) -> Table:
               help="Initializer the others are compared with (its geometry seed is the reference row).")
 @click.option("--pack", "pack_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Also write a slim copy of what the report reads (rows, histories, line columns) to this folder.")
+@click.option("--pack-solutions", is_flag=True,
+              help="With --pack: also copy the stored solver states (lines/*.solution.npz) that --init warm starts from.")
 @click.option("--plots/--no-plots", default=True, show_default=True,
               help="Write the PNGs (convergence, box plots, lines with speed, speed profiles).")
-def report(run_dir, out_dir, baseline, plots, pack_dir):
+def report(run_dir, out_dir, baseline, plots, pack_dir, pack_solutions):
     """The study's tables from a run's stored results: Table II (iterations, times, lap time, success,
     worst case, paired tests against CL and MC), Table I (seed lines against the expert line), PNGs,
     report.md and tables.tex. Nothing is solved again; the same files give the same report.
@@ -476,7 +481,7 @@ def report(run_dir, out_dir, baseline, plots, pack_dir):
     console.print(f"report → {written[0]}, {written[1].name}" + (f"; {len(rep.plots)} plots → {rep.out / 'plots'}"
                                                                  if rep.plots else ""))
     if pack_dir is not None:
-        size = pack(run_dir, pack_dir)
+        size = pack(run_dir, pack_dir, solutions=pack_solutions)
         console.print(f"packed → {pack_dir} ({size / 1e6:.1f} MB): bench report {pack_dir} gives the same tables")
 
 

@@ -21,7 +21,7 @@ from racebench.errors import InputError, RacebenchError
 from racebench.harness.plugins import Registry
 from racebench.options import defaults, parse_plugin_options, split_options
 from racebench.track import DEFAULT_STEP_M, MIN_GRID_POINTS, CrossoverNotice, Track
-from racebench.vehicle import Vehicle
+from racebench.vehicle import Vehicle, parameter_hash
 
 AUTO_VEHICLE = "auto"
 
@@ -104,7 +104,7 @@ def split_names(value: str | Iterable[str]) -> list[str]:
 
 
 def vehicle_digest(vehicle: Vehicle) -> str:
-    return hashlib.sha256(repr(vehicle).encode()).hexdigest()[:12]
+    return parameter_hash(vehicle)
 
 
 class TrackResolver:
@@ -294,8 +294,8 @@ def skip_reason(registry: Registry, track: Track, vehicle: Vehicle, init: str, s
 
 def _names(registry: Registry, kind: str, value, plan: Plan) -> list[str]:
     names = split_names(value)
-    if names == ["all"]:
-        return list(getattr(registry, kind))
+    if names == ["all"]:  # an initializer that needs earlier results (warm) runs only when named
+        return [n for n, p in getattr(registry, kind).items() if not getattr(p, "uses_results_folder", False)]
     unique = list(dict.fromkeys(names))
     if len(unique) < len(names):
         plan.notices.append(f"{kind}: each name runs once ({', '.join(unique)})")

@@ -35,6 +35,7 @@ BUILTIN_PLUGINS: dict[str, str] = {
     "initializers.tum_raceline": "racebench.plugins.initializers.tum_raceline",
     "initializers.mincurv": "racebench.plugins.initializers.mincurv",
     "initializers.f1nn": "racebench.plugins.initializers.f1nn",
+    "initializers.warm": "racebench.plugins.initializers.warm",
     "solvers.qss": "racebench.plugins.solvers.qss",
     "solvers.mincurv": "racebench.plugins.solvers.mincurv",
     "solvers.mintime": "racebench.plugins.solvers.mintime",

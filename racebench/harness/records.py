@@ -58,6 +58,8 @@ class RunRecord:
     line_file: str | None = None
     seed_file: str | None = None
     history_file: str | None = None
+    solution_file: str | None = None
+    """The solver's stored state (``lines/<key>.solution.npz``) of an ok run, when it gives one."""
     traceback: str | None = None
     code_version: str = ""
     machine: dict[str, str] = field(default_factory=dict)
@@ -82,7 +84,7 @@ class RunRecord:
                 row.update(value)
             elif f.name == "status":
                 row["status"] = str(value)
-            elif f.name != "resumed" and not (value is None and f.name in ("traceback", "line_file", "seed_file", "history_file")):
+            elif f.name != "resumed" and not (value is None and f.name in ("traceback", "line_file", "seed_file", "history_file", "solution_file")):
                 row[f.name] = _plain(value)
         return row
 

@@ -97,11 +97,12 @@ PACKED_COLUMNS = {"line": ("s_m", "x_m", "y_m", "d_m", "vx_mps"), "seed": ("s_m"
 (x, y, v as float32: they only draw figures)."""
 
 
-def pack(run_dir: Path | str, dest: Path | str) -> int:
+def pack(run_dir: Path | str, dest: Path | str, solutions: bool = False) -> int:
     """A slim copy of a run folder with everything the report reads and nothing else: the plan,
     the rows, the convergence histories and the report's line columns (no CSV copies), so a run
     can be committed beside its report and ``bench report DEST`` gives the same tables.
-    Returns the bytes written."""
+    ``solutions`` also copies the stored solvers' states (``lines/*.solution.npz``, what ``warm``
+    starts from; the report does not read them). Returns the bytes written."""
     import shutil
 
     src, dest = Path(run_dir), Path(dest)
@@ -123,6 +124,9 @@ def pack(run_dir: Path | str, dest: Path | str) -> int:
         frame = frame.astype({c: "float32" for c in frame if c not in ("s_m", "d_m")})
         frame.to_parquet(out, index=False, compression="zstd")
         written += out.stat().st_size
+    for f in sorted((src / "lines").glob("*.solution.npz")) if solutions else ():
+        shutil.copyfile(f, dest / "lines" / f.name)
+        written += f.stat().st_size
     return written
 
 

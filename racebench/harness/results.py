@@ -10,6 +10,9 @@ Layout of ``<out>/<run-name>/``::
                            traj_race_cl.csv (``racebench.export``: s_m; x_m; y_m; psi_rad;
                            kappa_radpm; vx_mps; ax_mps2, closed lap, ψ = 0 north)
     lines/<key>.seed.parquet  the seed line the solver started from (s_m, x_m, y_m, d_m, ...)
+    lines/<key>.solution.npz  the solver's own state of an ok run, to restart from (``mintime``:
+                           primal, multipliers, grid, vehicle hash, NLP settings;
+                           :mod:`racebench.solution`, docs/seeds.md)
     history/<key>.parquet  per-iteration convergence (iteration, objective, inf_pr, inf_du)
     results.parquet        all rows as one table (rebuilt atomically once per batch)
     plan.json              what the command asked for: ``--resume`` finishes exactly that plan
@@ -37,6 +40,7 @@ from racebench.errors import InputError, RacebenchError
 from racebench.export import trajectory_text
 from racebench.harness.records import RunRecord, Status, row_problem
 from racebench.raceline import Raceline
+from racebench.solution import StoredSolution
 
 if TYPE_CHECKING:  # pandas and pyarrow are imported where a table is written or read
     import pandas as pd
@@ -153,9 +157,12 @@ class ResultStore:
         return {r["run_key"] for r in self.rows() if r.get("status") in (Status.OK, Status.SKIPPED)}
 
     def write_run(self, record: RunRecord, line: Raceline | None = None, history: list[dict] | None = None,
-                  seed: Raceline | None = None) -> RunRecord:
+                  seed: Raceline | None = None, solution: StoredSolution | None = None) -> RunRecord:
         """Arrays first, the row last: a row on disk always has its files."""
         key = record.run_key
+        if solution is not None:
+            atomic_write_bytes(self.root / "lines" / f"{key}.solution.npz", solution.to_bytes())
+            record.solution_file = f"lines/{key}.solution.npz"
         if line is not None:
             atomic_write_frame(self.root / "lines" / f"{key}.parquet", _line_frame(line))
             atomic_write_bytes(self.root / "lines" / f"{key}.csv", trajectory_text(line).encode(), durable=False)
@@ -244,6 +251,10 @@ class ResultStore:
 
     def write_plan(self, request: dict) -> None:
         atomic_write_bytes(self.plan_path, json.dumps(request, indent=1, default=str).encode())
+
+    def solution(self, row: dict) -> StoredSolution:
+        """The stored solution a row names (``solution_file``, kept inside the folder)."""
+        return StoredSolution.load(self.row_path(row, "solution_file"), source_key=str(row["run_key"]))
 
     def line(self, key: str) -> pd.DataFrame:
         import pandas as pd

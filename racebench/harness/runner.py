@@ -27,6 +27,7 @@ from racebench.harness.planning import Plan, RunSpec, Skip, TrackResolver, plugi
 from racebench.harness.plugins import Registry, load_registry
 from racebench.harness.records import RunRecord, Status
 from racebench.harness.results import ResultStore
+from racebench.types import RESULTS_FOLDER, InitialGuess, seed_line
 
 
 @functools.cache
@@ -63,7 +64,7 @@ def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Regi
     t_start = time.perf_counter()
     rec = new_record(spec, run_name)
     rec.machine.update({**(context or {}), "load_1min_start": f"{os.getloadavg()[0]:.2f}"})
-    line = seed = history = None
+    line = seed = history = solution = None
     try:
         track = quiet_load(TrackResolver(registry), spec.track, spec.step_m)
         rec.step_m = track.step_m
@@ -71,11 +72,13 @@ def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Regi
         init = registry.initializers[spec.initializer]
         solver = registry.solvers[spec.solver]
         t0 = time.perf_counter()
-        seed = init.generate(track, vehicle, plugin_options(init, spec.init_options + spec.init_display))
+        guess = init.generate(track, vehicle, initializer_options(init, spec, store.root))
         rec.init_time_s = time.perf_counter() - t0
+        seed = seed_line(guess)
         rec.seed_info = dict(getattr(seed, "info", {}) or {})
         t0 = time.perf_counter()
-        result = solver.solve(seed, vehicle, plugin_options(solver, spec.solver_options + spec.solver_display))
+        given = guess if isinstance(guess, InitialGuess) and getattr(solver, "takes_initial_guess", False) else seed
+        result = solver.solve(given, vehicle, plugin_options(solver, spec.solver_options + spec.solver_display))
         rec.solve_time_s = time.perf_counter() - t0
         rec.status, rec.message = Status(result.status), result.message
         rec.solver_status, rec.iterations = result.solver_status, result.iterations
@@ -83,6 +86,7 @@ def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Regi
             rec.lap_time_s = result.raceline.lap_time_s
         rec.timings_s, rec.metrics = dict(result.timings_s), dict(result.metrics)
         line, history = result.raceline, result.history
+        solution = getattr(result, "solution", None)
         _refuse_nonfinite_lap(rec)
     except SkipRun as exc:
         rec.status, rec.message = Status.SKIPPED, str(exc)
@@ -95,9 +99,18 @@ def run_one(spec: RunSpec, store_root: str | Path, run_name: str, registry: Regi
         store.release(spec.key)
         raise
     rec.total_time_s = time.perf_counter() - t_start
-    store.write_run(rec, line, history, seed)
+    store.write_run(rec, line, history, seed, solution=solution if rec.status == Status.OK else None)
     store.release(spec.key)
     return rec
+
+
+def initializer_options(init, spec: RunSpec, store_root: Path) -> dict:
+    """The initializer's options; one that reads earlier results (``uses_results_folder``) also
+    gets the run's folder under the reserved key :data:`racebench.types.RESULTS_FOLDER`."""
+    values = plugin_options(init, spec.init_options + spec.init_display)
+    if getattr(init, "uses_results_folder", False):
+        values[RESULTS_FOLDER] = str(store_root)
+    return values
 
 
 def _refuse_nonfinite_lap(rec: RunRecord) -> None:
@@ -139,9 +152,10 @@ def run_plan(plan: Plan, registry: Registry, store: ResultStore, *, run_name: st
         context = {"batch": uuid.uuid4().hex[:12], "executor": executor.name, "workers": str(executor.workers),
                    "threads_per_worker": str(getattr(executor, "threads_per_worker", 0) or "")}
         job = functools.partial(run_one, store_root=str(store.root), run_name=run_name, context=context)
-        for rec in executor.map(job, longest_first(todo, registry), on_start=on_start,
-                                on_lost=functools.partial(_lost_record, store, run_name, context["batch"])):
-            finish(rec)
+        for wave in waves(todo, registry):
+            for rec in executor.map(job, wave, on_start=on_start,
+                                    on_lost=functools.partial(_lost_record, store, run_name, context["batch"])):
+                finish(rec)
     finally:
         store.consolidate()
     return [records[k] for k in plan.keys if k in records]
@@ -159,6 +173,47 @@ def longest_first(specs: list[RunSpec], registry: Registry) -> list[RunSpec]:
         points = track.n_points if track is not None else 1
         return SOLVER_COST.get(spec.solver, 1.0) * points
     return sorted(specs, key=cost, reverse=True)
+
+
+def reads_results(spec: RunSpec, registry: Registry) -> bool:
+    """Whether the run's initializer starts from earlier results (``uses_results_folder``: ``warm``)."""
+    return bool(getattr(registry.initializers.get(spec.initializer), "uses_results_folder", False))
+
+
+def chain_key(spec: RunSpec) -> tuple:
+    """What the runs of one chain share: everything but the vehicle (a ``--vary`` sweep's variants)."""
+    return (spec.track, spec.initializer, spec.solver, spec.repetition, spec.step_m, spec.init_options, spec.solver_options)
+
+
+def waves(specs: list[RunSpec], registry: Registry) -> list[list[RunSpec]]:
+    """The runs in the order their seeds need: first every run that reads no earlier results
+    (longest first), then the runs that do, as chains: the i-th wave holds the i-th run of each
+    chain (:func:`chain_key`, the plan's order: a sweep's variants in order), so each starts
+    after its neighbour has stored its solution and parallel workers each take a chain."""
+    first = [s for s in specs if not reads_results(s, registry)]
+    chains: dict[tuple, list[RunSpec]] = {}
+    for spec in specs:
+        if reads_results(spec, registry):
+            chains.setdefault(chain_key(spec), []).append(spec)
+    depth = max((len(c) for c in chains.values()), default=0)
+    later = [[c[i] for c in chains.values() if i < len(c)] for i in range(depth)]
+    return [w for w in [longest_first(first, registry)] + later if w]
+
+
+def source_problems(plan: Plan, registry: Registry, store_root: Path) -> list[str]:
+    """Why runs of the plan would find no source to start from (initializers with
+    ``source_problem``, as ``warm``), checked before any run; one line each, no repeats."""
+    makes = {s.track for s in plan.specs if s.solver == "mintime" and not reads_results(s, registry)}
+    out: list[str] = []
+    for spec in plan.specs:
+        init = registry.initializers[spec.initializer]
+        check = getattr(init, "source_problem", None)
+        if check is None:
+            continue
+        problem = check(spec.track, initializer_options(init, spec, store_root), spec.track in makes)
+        if problem and problem not in out:
+            out.append(problem)
+    return out
 
 
 def _lost_record(store: ResultStore, run_name: str, batch: str, spec: RunSpec, reason: str) -> RunRecord:

@@ -1,4 +1,4 @@
-"""One minimum-time solve: grid, initial point, optional coarse pass, IPOPT, optimized line."""
+"""One minimum-time solve: grid, initial point (a seed line or a stored solution), optional coarse pass, IPOPT, optimized line."""
 
 from __future__ import annotations
 
@@ -11,8 +11,11 @@ from racebench.mintime.config import MintimeConfig
 from racebench.mintime.diagnose import INFEASIBLE
 from racebench.mintime.model import CONTROLS, evaluate
 from racebench.mintime.nlp import NlpSolution, OnIteration, Transcription
-from racebench.mintime.seed import InitialPoint, from_solution, full_seed, geometry_seed
+from racebench.errors import InputError
+from racebench.mintime.seed import InitialPoint, full_seed, geometry_seed
+from racebench.mintime.warm import mismatch, stored_solution, warm_point, warm_start
 from racebench.raceline import Raceline
+from racebench.solution import StoredSolution
 from racebench.track import Track
 from racebench.vehicle import Vehicle
 
@@ -30,6 +33,8 @@ class MintimeRun:
     """Largest scaled constraint violation of the fine solve's initial point."""
     start_mu_init: float = float("nan")
     """The barrier parameter IPOPT started the fine solve with (after a fallback: the second start)."""
+    warm_started: bool = False
+    """Whether IPOPT's warm start (``warm_start_init_point``, multipliers given) began the solve."""
     fallback_iterations: int = 0
     """Iterations of a first attempt from the small barrier start that IPOPT found infeasible
     (0: none); the solution's iterations include them."""
@@ -80,13 +85,15 @@ def barrier_start(violation: float, cfg: MintimeConfig) -> dict | None:
 
 
 def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
-                  on_iteration: OnIteration | None = None) -> MintimeRun:
-    """Solve on ``cfg.step_m`` from ``seed`` (through a coarse pass when ``cfg.coarse_step_m``);
-    ``on_iteration`` is told of every IPOPT iteration of every pass (display only)."""
+                  on_iteration: OnIteration | None = None, guess: StoredSolution | None = None) -> MintimeRun:
+    """Solve on ``cfg.step_m`` from ``guess`` (a stored solution, mapped onto this grid and car:
+    :mod:`racebench.mintime.warm`) or from ``seed`` (through a coarse pass when
+    ``cfg.coarse_step_m``, whose solution then seeds the fine solve the same way, multipliers
+    included); ``on_iteration`` is told of every IPOPT iteration of every pass (display only)."""
     timings = {"build": 0.0, "compile": 0.0, "seed": 0.0, "ipopt": 0.0, "function_evals": 0.0}
     coarse_sol = None
-    warm: InitialPoint | None = None
-    if cfg.coarse_step_m:
+    source = guess
+    if source is None and cfg.coarse_step_m:
         ctrack = solver_track(seed.track, cfg.coarse_step_m)
         ccfg = cfg.with_step(cfg.coarse_step_m)
         ctr = Transcription(ctrack, vehicle, ccfg)
@@ -100,31 +107,43 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
         timings["ipopt"] += coarse_sol.timings_s["ipopt"]
         timings["function_evals"] += coarse_sol.timings_s["function_evals"]
         if coarse_sol.success:
-            ftrack = solver_track(seed.track, cfg.step_m)
-            warm = from_solution(coarse_sol, ctr.grid, Transcription.grid_for(ftrack))
+            source = stored_solution(ctr, coarse_sol, "")
     track = solver_track(seed.track, cfg.step_m)
-    fine_cfg = cfg
-    if warm is not None:
-        # a primal point near the optimum: start with a small barrier parameter
-        fine_cfg = cfg.warm_config()
-    tr = Transcription(track, vehicle, fine_cfg)
+    tr = Transcription(track, vehicle, cfg)
     timings["build"] += tr.build_time_s
     timings["compile"] += tr.compile_time_s
     t0 = time.perf_counter()
     line = seed_on(track, seed)
-    init = warm if warm is not None else initial_point(tr, line, cfg)
-    w0 = tr.pack(init.x, init.u, init.xc, init.gamma_c)
-    violation = tr.violation(w0)
-    start = barrier_start(violation, cfg) if warm is None and cfg.seed == "full" and cfg.start == "auto" else None
+    lam_x0 = lam_g0 = None
+    if source is not None:
+        problem = mismatch(source, tr)
+        if problem:
+            raise InputError(problem)
+        point = warm_point(source, tr)
+        w0, lam_x0, lam_g0 = point.w, point.lam_x, point.lam_g
+        violation = tr.violation(w0)
+        start = warm_start(violation, True, cfg.ipopt)
+        if start is None:  # too far off for its multipliers: its primal values, a moderate start
+            lam_x0 = lam_g0 = None
+            start = barrier_start(min(violation, CONSISTENT), cfg)
+    else:
+        init = initial_point(tr, line, cfg)
+        w0 = tr.pack(init.x, init.u, init.xc, init.gamma_c)
+        violation = tr.violation(w0)
+        start = barrier_start(violation, cfg) if cfg.seed == "full" and cfg.start == "auto" else None
     timings["seed"] += time.perf_counter() - t0
-    sol = tr.solve(w0, ipopt=start, on_iteration=on_iteration)
+    sol = tr.solve(w0, lam_x0, lam_g0, ipopt=start, on_iteration=on_iteration)
     fallback_iterations = 0
-    if start is not None and sol.return_status in INFEASIBLE:
-        # the small barrier start was a bet on the seed's quality, and it lost: solve again from
-        # the configured start; both attempts count (iterations, time, history stages 0 and 1)
+    if (source is not None and not sol.success) or (start is not None and sol.return_status in INFEASIBLE):
+        # the small barrier start was a bet on the initial point's quality, and it lost: solve
+        # again from the line with the configured start; both attempts count (iterations, time,
+        # history stages 0 and 1)
         first = sol
         timings["ipopt"] += first.timings_s["ipopt"]
         timings["function_evals"] += first.timings_s["function_evals"]
+        if source is not None:
+            init = initial_point(tr, line, cfg)
+            w0 = tr.pack(init.x, init.u, init.xc, init.gamma_c)
         sol = tr.solve(w0, on_iteration=on_iteration)
         fallback_iterations = first.iterations
         sol.iterations += first.iterations
@@ -139,9 +158,10 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
     if coarse_sol is not None:  # one convergence history: the coarse pass first (stage 0)
         sol.history = ([{**h, "stage": 0.0} for h in coarse_sol.history]
                        + [{**h, "stage": 1.0} for h in sol.history])
-    mu0 = (start or {}).get("mu_init", fine_cfg.ipopt_options()["mu_init"])
+    mu0 = (start or {}).get("mu_init", cfg.ipopt_options()["mu_init"])
     return MintimeRun(solution=sol, transcription=tr, line=out_line, timings_s=timings, coarse=coarse_sol,
-                      initial_violation=violation, start_mu_init=float(mu0), fallback_iterations=fallback_iterations)
+                      initial_violation=violation, start_mu_init=float(mu0), fallback_iterations=fallback_iterations,
+                      warm_started=bool(start and start.get("warm_start_init_point") == "yes"))
 
 
 def optimized_line(tr: Transcription, sol: NlpSolution) -> Raceline:

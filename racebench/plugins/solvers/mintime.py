@@ -17,27 +17,32 @@ from racebench import hookimpl
 from racebench.harness.progress import iteration_line
 from racebench.mintime.config import OPTIONS, config_from_values
 from racebench.raceline import Raceline
-from racebench.types import SolverResult
-from racebench.vehicle import Vehicle
+from racebench.types import InitialGuess, SolverResult, seed_line
+from racebench.vehicle import Vehicle, parameter_hash
 
 
 class MintimeSolver:
     name = "mintime"
     description = "minimum-time optimal control, double-track model (Christ et al. 2021), CasADi + IPOPT"
     options = OPTIONS
+    takes_initial_guess = True
+    """An InitialGuess with a stored solution is mapped onto this grid and car and warm-started."""
 
     def skip_reason(self, track, vehicle, initializer):
         return None
 
-    def solve(self, seed: Raceline, vehicle: Vehicle, options: dict) -> SolverResult:
+    def solve(self, seed: Raceline | InitialGuess, vehicle: Vehicle, options: dict) -> SolverResult:
         from racebench.mintime.diagnose import SUCCESS, failure_message
         from racebench.mintime.nlp import CasadiError  # CasADi: imported by the first solve
         from racebench.mintime.verify import verify_solution
+        from racebench.mintime.warm import stored_solution
 
         t0 = time.perf_counter()
         cfg = config_from_values(options, vehicle)
+        guess = seed.solution if isinstance(seed, InitialGuess) else None
+        seed = seed_line(seed)
         try:
-            run = self._solve(seed, vehicle, cfg)
+            run = self._solve(seed, vehicle, cfg, guess)
         except CasadiError as exc:
             return SolverResult(raceline=None, status="failed", solver_status="casadi_error",
                                 message=str(exc), timings_s={"total": time.perf_counter() - t0})
@@ -49,6 +54,7 @@ class MintimeSolver:
             "objective": sol.objective, "last_iterate_lap_time_s": sol.lap_time_s,
             "initial_violation": run.initial_violation, "start_mu_init": run.start_mu_init,
             "start_fallback_iterations": float(run.fallback_iterations),
+            "warm_start": float(run.warm_started),
             "compiled": float(tr.compiled is not None),
         }
         if run.coarse is not None:
@@ -65,21 +71,21 @@ class MintimeSolver:
         if ok:
             return SolverResult(raceline=run.line, status="ok", solver_status=sol.return_status,
                                 iterations=iterations, timings_s=timings, metrics=metrics,
-                                history=sol.history)
+                                history=sol.history, solution=stored_solution(tr, sol, parameter_hash(vehicle)))
         message = failure_message(sol.return_status, tr.grid.track, vehicle, cfg, sol.iterations)
         return SolverResult(raceline=None, status="failed", message=message,
                             solver_status=sol.return_status, iterations=iterations,
                             timings_s=timings, metrics=metrics, history=sol.history)
 
     @staticmethod
-    def _solve(seed: Raceline, vehicle: Vehicle, cfg):
+    def _solve(seed: Raceline, vehicle: Vehicle, cfg, guess=None):
         """The solve, with IPOPT's iterations shown when ``progress`` asks for them."""
         from racebench.mintime.solve import solve_mintime
 
         if not cfg.progress:
-            return solve_mintime(seed, vehicle, cfg)
+            return solve_mintime(seed, vehicle, cfg, guess=guess)
         with iteration_line(f"mintime {seed.track.name}", cfg.progress) as report:
-            return solve_mintime(seed, vehicle, cfg, on_iteration=lambda i, f, violation: report(
+            return solve_mintime(seed, vehicle, cfg, guess=guess, on_iteration=lambda i, f, violation: report(
                 i, f"IPOPT iteration {i}: objective {f:.6g}, violation {violation:.1e}"))
 
 

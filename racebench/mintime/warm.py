@@ -1,0 +1,170 @@
+"""Restarting the minimum-time NLP from a stored solution: what is stored, how it is mapped, which start.
+
+**Stored** (:func:`stored_solution`, one ``.npz`` per ok run, :class:`racebench.solution.StoredSolution`):
+IPOPT's primal vector ``w``, its bound and constraint multipliers ``lam_x`` and ``lam_g``, the grid
+``s_m``, the scales of the block columns, and a header with the step, the track, the vehicle's
+name, parameter hash and parameters, and the settings that shape the NLP (``path_points``,
+``scaling``, the penalties).
+
+**Mapped** (:func:`warm_point`) onto any transcription of a track with the same block layout:
+- another step: every block column (states at the grid points, controls, collocation states,
+  γ_y) and every constraint row is interpolated along the lap at its own position in its
+  interval (a state at τ = 0, a control at τ = ½, collocation point j at τ_j, path rows at the
+  interval's end, rate rows at its start), periodically, by the fraction of the lap (so a track
+  whose length changed a little maps too). The multipliers of point constraints (bounds, path,
+  rates) scale with the interval (h_new / h_old): each stands for its share of the lap; those of
+  the collocation and continuity rows are the costate and do not;
+- another vehicle: the same physical states and controls and the same multipliers, rescaled by
+  the new vehicle's variable scales, then clipped into the new bounds (speed, steering, forces,
+  track limits of the new width).
+
+**Started** (:func:`warm_start`): a point with multipliers gets IPOPT's warm start
+(``warm_start_init_point``) with a barrier start and pushes chosen from its scaled violation θ₀:
+μ₀ = 1e-9 for θ₀ ≤ 1e-3 (the optimum itself: docs/seeds.md, 0–7 iterations), 1e-7 for θ₀ ≤ 0.1
+(a neighbouring car setup), 1e-3 for θ₀ ≤ 10 (another step, another car); a worse one gives only
+its primal values, with the full seed's start rule. A warm start that does not
+converge is repeated from the line with the configured start (:func:`racebench.mintime.solve.solve_mintime`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from racebench.mintime.model import NU, NX
+from racebench.solution import StoredSolution, vehicle_params
+
+FORMAT = 1
+"""Version of the stored layout; a file of another version is refused with one line."""
+LAYOUT_SETTINGS = ("path_points",)
+"""Settings that change the NLP's block layout: a solution maps only onto the same."""
+SHAPE_SETTINGS = ("path_points", "scaling", "penalty_steer", "penalty_force")
+"""Settings that shape the NLP (stored; the nearest-source search prefers equal ones)."""
+
+NEAR_SOLUTION = 1e-3
+"""θ₀ up to which a point with multipliers is treated as the optimum itself."""
+NEARBY = 0.1
+"""θ₀ up to which a point with multipliers is a neighbour's optimum (a small change of the car)."""
+FAR = 10.0
+"""θ₀ up to which a point with multipliers still gets IPOPT's warm start (another step, another car)."""
+
+
+@dataclass
+class WarmPoint:
+    """IPOPT's initial point on a transcription: primal, bound and constraint multipliers."""
+
+    w: np.ndarray
+    lam_x: np.ndarray | None
+    lam_g: np.ndarray | None
+
+
+def column_scales(tr) -> np.ndarray:
+    """Physical value = scale × NLP variable, for each column of an interval's block."""
+    d = tr.grid.colloc.degree
+    sc = tr.scales
+    return np.concatenate([sc.x, sc.u, np.tile(sc.x, d), np.full(tr.n_alg, sc.u[3])])
+
+
+def column_offsets(tr) -> np.ndarray:
+    """Where in its interval (τ ∈ [0, 1]) each block column lives."""
+    tau = tr.grid.colloc.tau[1:]
+    return np.concatenate([np.zeros(NX), np.full(NU, 0.5), np.repeat(tau, NX), tau[:tr.n_alg]])
+
+
+def row_layout(tr) -> tuple[np.ndarray, np.ndarray]:
+    """Per constraint row of an interval: its position τ and whether it is a dynamics row
+    (collocation, continuity: multiplier = costate, not scaled with the interval)."""
+    d = tr.grid.colloc.degree
+    tau = tr.grid.colloc.tau[1:]
+    pos = np.concatenate([np.repeat(tau, NX), np.ones(NX), np.ones(7), np.zeros(3), np.repeat(tau[:tr.n_alg], 6)])
+    dyn = np.concatenate([np.ones(NX * d + NX, bool), np.zeros(10 + 6 * tr.n_alg, bool)])
+    return pos, dyn
+
+
+def stored_solution(tr, sol, vehicle_hash: str) -> StoredSolution:
+    """What an ok solve stores to be restarted from (primal, multipliers, grid, header)."""
+    track = tr.grid.track
+    arrays = {"w": sol.w, "lam_x": sol.lam_x, "lam_g": sol.lam_g, "s_m": track.s_m,
+              "column_scales": column_scales(tr), "narrow_idx": np.asarray(tr.narrow_idx, np.int64)}
+    meta = {
+        "solver": "mintime", "format": FORMAT, "track": track.name, "length_m": float(track.length_m),
+        "intervals": int(tr.grid.n), "step_m": float(tr.grid.h_m), "block": int(tr.BLOCK),
+        "vehicle": tr.vehicle.name, "vehicle_hash": vehicle_hash, "vehicle_params": vehicle_params(tr.vehicle),
+        "settings": {k: getattr(tr.cfg, k) for k in SHAPE_SETTINGS},
+        "lap_time_s": float(sol.lap_time_s), "iterations": int(sol.iterations),
+    }
+    return StoredSolution(arrays=arrays, meta=meta)
+
+
+def mismatch(stored: StoredSolution, tr) -> str | None:
+    """Why ``stored`` cannot seed this transcription (another solver, format or layout), or None."""
+    meta = stored.meta
+    where = f"stored solution of run {stored.source_key or '?'}"
+    if stored.solver != "mintime":
+        return f"{where} is from solver '{stored.solver}', not mintime"
+    if meta.get("format") != FORMAT:
+        return f"{where} has format {meta.get('format')!r}, this racebench reads {FORMAT}"
+    for key in LAYOUT_SETTINGS:
+        theirs, mine = meta.get("settings", {}).get(key), getattr(tr.cfg, key)
+        if theirs != mine:
+            return f"{where} was solved with mintime.{key}={theirs}, this run uses {mine} (another NLP layout)"
+    need = ("w", "lam_x", "lam_g", "s_m", "column_scales")
+    missing = [k for k in need if k not in stored.arrays]
+    if missing or int(meta.get("block", -1)) != tr.BLOCK:
+        return f"{where} is damaged (arrays {', '.join(missing) or 'of another block size'})"
+    n = int(meta.get("intervals", -1))
+    if stored.arrays["w"].shape != (n * tr.BLOCK,) or stored.arrays["lam_x"].shape != (n * tr.BLOCK,):
+        return f"{where} is damaged (w or lam_x does not match its {n} intervals)"
+    return None
+
+
+def _resample(values: np.ndarray, offsets: np.ndarray, n_from: int, n_to: int) -> np.ndarray:
+    """(n_from, m) values at (k + offset_j) / n_from of the lap → the same on n_to intervals
+    (periodic linear interpolation per column; identity when the grids agree)."""
+    if n_from == n_to:
+        return values.copy()
+    out = np.empty((n_to, values.shape[1]))
+    for j, off in enumerate(offsets):
+        src = (np.arange(n_from) + off) / n_from
+        dst = (np.arange(n_to) + off) / n_to
+        out[:, j] = np.interp(dst, src, values[:, j], period=1.0)
+    return out
+
+
+def warm_point(stored: StoredSolution, tr) -> WarmPoint:
+    """The stored solution mapped onto ``tr`` (another step, another vehicle), inside its bounds."""
+    a, meta = stored.arrays, stored.meta
+    n_old, n_new, block = int(meta["intervals"]), tr.grid.n, tr.BLOCK
+    old_scale, new_scale = np.asarray(a["column_scales"], float), column_scales(tr)
+    offsets = column_offsets(tr)
+    ratio = tr.grid.h_m / float(meta["step_m"])
+    z = _resample(np.asarray(a["w"], float).reshape(n_old, block) * old_scale, offsets, n_old, n_new)
+    w = np.clip((z / new_scale).ravel(), tr.lbx, tr.ubx)
+    lz = _resample(np.asarray(a["lam_x"], float).reshape(n_old, block) / old_scale, offsets, n_old, n_new)
+    lam_x = (lz * new_scale * ratio).ravel()
+    pos, dyn = row_layout(tr)
+    rows = len(pos)
+    lam_g_old = np.asarray(a["lam_g"], float)
+    lg = _resample(lam_g_old[:n_old * rows].reshape(n_old, rows), pos, n_old, n_new)
+    lg[:, ~dyn] *= ratio
+    tail = np.zeros(len(tr.lbg) - n_new * rows)
+    narrow_old = np.asarray(a.get("narrow_idx", np.zeros(0, np.int64)))
+    if n_old == n_new and len(tail) == len(lam_g_old) - n_old * rows and np.array_equal(narrow_old, tr.narrow_idx):
+        tail = lam_g_old[n_old * rows:]
+    return WarmPoint(w=w, lam_x=lam_x, lam_g=np.concatenate([lg.ravel(), tail]))
+
+
+WARM_STARTS = ((NEAR_SOLUTION, 1e-9), (NEARBY, 1e-7), (FAR, 1e-3))
+"""(largest θ₀, μ₀ = pushes) of IPOPT's warm start: measured on the builtin hairpin (docs/seeds.md)."""
+
+
+def warm_start(violation: float, has_multipliers: bool, user_ipopt: dict) -> dict | None:
+    """IPOPT's start for a mapped solution of this scaled violation θ₀ (None: primal only, the
+    full seed's rule decides). Options given as ``ipopt.*`` win."""
+    small = next((mu for limit, mu in WARM_STARTS if violation <= limit), None)
+    if not has_multipliers or small is None:
+        return None
+    pushes = ("warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
+              "warm_start_slack_bound_frac", "warm_start_mult_bound_push")
+    return {"warm_start_init_point": "yes", "mu_init": small, **{p: small for p in pushes}, **user_ipopt}
