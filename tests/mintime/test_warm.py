@@ -1,0 +1,84 @@
+"""Warm starts from a stored solution: storing, mapping onto another grid and car, IPOPT's warm start."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from racebench.mintime.config import parse_options
+from racebench.mintime.nlp import Transcription
+from racebench.mintime.solve import solve_mintime, solver_track
+from racebench.mintime.warm import mismatch, stored_solution, warm_point, warm_start
+from racebench.plugins.tracks.builtin import BuiltinTracks
+from racebench.raceline import Raceline
+from racebench.solution import StoredSolution
+from racebench.vehicle import parameter_hash
+
+STEP_M = 15.0
+
+
+@pytest.fixture(scope="module")
+def hairpin():
+    return BuiltinTracks().load("hairpin", STEP_M)
+
+
+@pytest.fixture(scope="module")
+def optimum(hairpin, f1):
+    """A cold solve of the builtin hairpin at 15 m and its stored solution (read back from bytes)."""
+    cfg = parse_options({"step_m": str(STEP_M), "verify": "false"}, f1)
+    run = solve_mintime(Raceline(hairpin, np.zeros(hairpin.n_points)), f1, cfg)
+    assert run.solution.success
+    stored = stored_solution(run.transcription, run.solution, parameter_hash(f1))
+    return run, StoredSolution.from_bytes(stored.to_bytes(), source_key="k")
+
+
+def test_warm_start_from_the_exact_optimum_converges_at_once_to_the_same_lap(hairpin, f1, optimum):
+    cold, stored = optimum
+    cfg = parse_options({"step_m": str(STEP_M), "verify": "false"}, f1)
+    warm = solve_mintime(Raceline(hairpin, np.zeros(hairpin.n_points)), f1, cfg, guess=stored)
+    assert warm.warm_started and warm.start_mu_init == 1e-9 and warm.fallback_iterations == 0
+    assert warm.solution.success and warm.solution.iterations <= 10 < cold.solution.iterations
+    assert warm.solution.lap_time_s == pytest.approx(cold.solution.lap_time_s, abs=1e-4)
+
+
+def test_the_same_grid_and_car_map_to_the_stored_point_itself(optimum):
+    cold, stored = optimum
+    point = warm_point(stored, cold.transcription)
+    tr = cold.transcription
+    np.testing.assert_allclose(point.w, np.clip(cold.solution.w, tr.lbx, tr.ubx), rtol=1e-14, atol=0)
+    np.testing.assert_allclose(point.lam_x, cold.solution.lam_x, rtol=1e-14, atol=0)
+    np.testing.assert_array_equal(point.lam_g, cold.solution.lam_g)
+    assert stored.meta["vehicle_hash"] == parameter_hash(cold.transcription.vehicle)
+    assert stored.meta["settings"]["path_points"] == "all" and stored.meta["intervals"] == cold.transcription.grid.n
+
+
+def test_a_solution_mapped_to_a_finer_grid_and_another_car_stays_inside_the_bounds(hairpin, f1, optimum):
+    _cold, stored = optimum
+    # a narrower, slower car with less steering: its bounds cut into the stored optimum
+    other = replace(f1, v_max_mps=70.0, steer_max_rad=0.2, optimization_width_m=4.0, drive_force_max_n=7000.0)
+    fine = solver_track(hairpin, STEP_M / 2)
+    tr = Transcription(fine, other, parse_options({"step_m": str(STEP_M / 2)}, other))
+    point = warm_point(stored, tr)
+    assert point.w.shape == point.lam_x.shape == (tr.n_vars,) and point.lam_g.shape == tr.lbg.shape
+    assert np.all(point.w >= tr.lbx) and np.all(point.w <= tr.ubx)
+    x, u, _xc = tr.unpack(point.w)
+    assert x[:, 0].max() <= 70.0 + 1e-9 and np.abs(u[:, 0]).max() <= 0.2 + 1e-12
+    assert np.abs(x[:, 3]).max() <= 6.0 - 2.0 + 1e-9  # half width 6 m less half the car's 4 m
+    # on the finer grid the states follow the stored ones along s (the speed profile keeps its range)
+    v_old = stored.arrays["w"].reshape(stored.meta["intervals"], -1)[:, 0] * stored.arrays["column_scales"][0]
+    assert x[:, 0].min() == pytest.approx(v_old.min(), rel=0.05)
+
+
+def test_another_nlp_layout_is_refused_with_one_line(hairpin, f1, optimum):
+    _cold, stored = optimum
+    tr = Transcription(solver_track(hairpin, STEP_M), f1, parse_options({"step_m": str(STEP_M), "path_points": "end"}, f1))
+    problem = mismatch(stored, tr)
+    assert "mintime.path_points=all" in problem and "end" in problem and "\n" not in problem
+
+
+def test_the_start_follows_the_points_violation():
+    assert warm_start(1e-5, True, {})["mu_init"] == 1e-9
+    assert warm_start(0.05, True, {})["mu_init"] == 1e-7
+    assert warm_start(3.0, True, {})["warm_start_init_point"] == "yes"
+    assert warm_start(50.0, True, {}) is None and warm_start(1e-5, False, {}) is None
+    assert warm_start(1e-5, True, {"mu_init": 0.01})["mu_init"] == 0.01  # ipopt.* wins
