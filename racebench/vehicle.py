@@ -274,5 +274,93 @@ def parameter_hash(vehicle: Vehicle) -> str:
     return hashlib.sha256(repr(vehicle).encode()).hexdigest()[:12]
 
 
+VARIANT_MARK = "@"
+"""A variant's name: the base vehicle, then ``@field=value,field=value`` (``f1@aero.drag_coeff_kgpm=0.8``)."""
+
+
+RHO_AIR_KGPM3 = 1.225
+"""Air density of the aero coefficients (0.5·ρ·c·A [kg/m])."""
+DERIVED = {"aero.cl_a_m2": "c_l·A [m²]: both lift coefficients, their front/rear balance kept",
+           "aero.cd_a_m2": "c_d·A [m²]: the drag coefficient"}
+"""Fields a variant may set that the TOML holds in another form (set through :func:`_derived`)."""
+
+
+def numeric_fields() -> list[str]:
+    """Every numeric field of a vehicle TOML, dotted as in the file (``aero.drag_coeff_kgpm``,
+    ``tyres.front.B``), and the :data:`DERIVED` ones: what a ``--vary`` sweep may change."""
+    return ([f"{s}.{k}" for s, k, *_ in _SCHEMA] + [f"tyres.{a}.{k}" for a in ("front", "rear") for k, _ in _TYRE_SCHEMA]
+            + list(DERIVED))
+
+
+def _derived(doc: dict, field_name: str, value: float) -> dict[str, float]:
+    """The TOML fields behind a :data:`DERIVED` field set to ``value``."""
+    aero = doc["aero"]
+    if field_name == "aero.cd_a_m2":
+        return {"aero.drag_coeff_kgpm": 0.5 * RHO_AIR_KGPM3 * value}
+    total = aero["lift_coeff_front_kgpm"] + aero["lift_coeff_rear_kgpm"]
+    front = aero["lift_coeff_front_kgpm"] / total if total > 0 else 0.5
+    lift = 0.5 * RHO_AIR_KGPM3 * value
+    return {"aero.lift_coeff_front_kgpm": front * lift, "aero.lift_coeff_rear_kgpm": (1.0 - front) * lift}
+
+
+def vehicle_to_dict(vehicle: Vehicle) -> dict:
+    """The vehicle as a parsed TOML document (the inverse of :func:`vehicle_from_dict`)."""
+    doc: dict = {"name": vehicle.name, "description": vehicle.description, "source": vehicle.source,
+                 OVERRIDE_KEY: list(vehicle.allow_outside_range)}
+    for section, key, attr, _rule in _SCHEMA:
+        doc.setdefault(section, {})[key] = getattr(vehicle, attr)
+    for axle in ("front", "rear"):
+        tyre = getattr(vehicle, f"tyre_{axle}")
+        doc["tyres"][axle] = {k: getattr(tyre, k) for k, _ in _TYRE_SCHEMA}
+    return doc
+
+
+def variant_name(base: str, values: dict[str, float]) -> str:
+    """``base@field=value,...`` in the given order (values as ``%g`` would lose digits: repr)."""
+    return base + VARIANT_MARK + ",".join(f"{k}={_short(v)}" for k, v in values.items())
+
+
+def _short(value: float) -> str:
+    text = repr(float(value))
+    return text[:-2] if text.endswith(".0") else text
+
+
+def split_variant(spec: str) -> tuple[str, dict[str, float]]:
+    """``base@field=value,...`` → (base, {field: value}); a spec without a variant → (spec, {})."""
+    base, mark, rest = spec.rpartition(VARIANT_MARK)
+    if not mark or "=" not in rest:
+        return spec, {}
+    values = {}
+    for pair in rest.split(","):
+        key, eq, value = pair.partition("=")
+        try:
+            values[key.strip()] = float(value)
+        except ValueError:
+            raise InputError(f"vehicle '{spec}': '{pair}' is no field=number") from None
+        if not eq:
+            raise InputError(f"vehicle '{spec}': '{pair}' is no field=number")
+    return base, values
+
+
+def with_values(vehicle: Vehicle, values: dict[str, float], name: str) -> Vehicle:
+    """The vehicle with some TOML fields changed, named ``name``, validated like a file (a value
+    out of its rule or plausible range is one error naming the field)."""
+    doc = vehicle_to_dict(vehicle)
+    known = set(numeric_fields())
+    plain: dict[str, float] = {}
+    for field_name, value in values.items():
+        if field_name not in known:
+            raise InputError(f"vehicle '{name}': unknown field '{field_name}'")
+        plain.update(_derived(doc, field_name, value) if field_name in DERIVED else {field_name: value})
+    for field_name, value in plain.items():
+        *tables, key = field_name.split(".")
+        table = doc
+        for t in tables:
+            table = table[t]
+        table[key] = value
+    doc["name"] = name
+    return vehicle_from_dict(doc, where=f"vehicle '{name}'")
+
+
 def vehicle_fields() -> list[str]:
     return [f.name for f in fields(Vehicle)]

@@ -20,8 +20,8 @@ from rich.markup import escape
 from rich.table import Table
 
 from racebench.errors import InputError, Notice, RacebenchError
-from racebench.harness.planning import (AUTO_VEHICLE, GRID_OPTION, TrackResolver, display_keys, follow_step, plan_runs,
-                                        split_names)
+from racebench.harness.planning import (AUTO_VEHICLE, GRID_OPTION, TrackResolver, display_keys, follow_step, parse_vary,
+                                        plan_runs, split_names)
 from racebench.limits import MAX_NAME_CHARS, MAX_REPEAT, NAME_CHARS, check_run_name
 from racebench.harness.presets import PRESETS
 from racebench.harness.progress import Steps
@@ -182,7 +182,8 @@ VERBOSE_EVERY = 10
 this value (a line every 10 IPOPT iterations in a log; every iteration in place on a terminal)."""
 
 PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", "vehicles": "vehicles",
-             "step_m": "step_m", "repeat": "repeat", "seed_mode": "options", "option_pairs": "options"}
+             "step_m": "step_m", "repeat": "repeat", "seed_mode": "options", "option_pairs": "options",
+             "vary_pairs": "vary"}
 """Options of ``bench run`` that define a plan (a resume must not contradict them)."""
 
 
@@ -206,6 +207,10 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
                    "arguments given as well override it.")
 @click.option("--option", "-o", "option_pairs", multiple=True, metavar="[PLUGIN.]KEY=VALUE",
               help="Plugin option, repeatable (e.g. -o mintime.max_iter=500); 'bench options NAME' lists them.")
+@click.option("--vary", "vary_pairs", multiple=True, metavar="FIELD=a,b,c|lo:hi:step",
+              help="Setup sweep: each vehicle becomes variants with this TOML field at each value (e.g. "
+                   "aero.drag_coeff_kgpm=0.7:0.9:0.05); several --vary give the grid. With --init warm the "
+                   "variants run as a chain, each from its finished neighbour (docs/seeds.md).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("results"),
               show_default=True, help="Output folder.")
 @click.option("--name", "run_name", default=None,
@@ -228,8 +233,8 @@ PLAN_ARGS = {"inits": "initializers", "solvers": "solvers", "tracks": "tracks", 
 @click.option("--verbose", "-v", is_flag=True,
               help=f"Show the solvers' iterations as they run (-o mintime.progress={VERBOSE_EVERY}; display only).")
 @click.pass_context
-def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset, option_pairs, out_dir, run_name,
-        resume, workers, executor_name, scheduler, slurm_pairs, threads_per_worker, retries, verbose):
+def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset, option_pairs, vary_pairs, out_dir,
+        run_name, resume, workers, executor_name, scheduler, slurm_pairs, threads_per_worker, retries, verbose):
     """Run the cross product tracks × vehicles × initializers × solvers and record every run.
 
     Exit codes: 0 all ok or skipped, 1 some run failed, 2 bad input, 130 interrupted.
@@ -258,7 +263,7 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
     if step_given:  # --step is the run's grid: a solver with a grid of its own follows it
         options = follow_step(reg, solvers, step_m, options)
     args = dict(inits=inits, solvers=solvers, tracks=tracks, vehicles=vehicles, step_m=step_m, repeat=repeat,
-                options=options)
+                options=options, vary=parse_vary(vary_pairs))
     if seed_mode:
         modes = split_names(seed_mode)
         args["options"]["seed"] = modes if len(modes) > 1 else modes[0]
@@ -287,7 +292,7 @@ def run(ctx, inits, solvers, tracks, vehicles, step_m, repeat, seed_mode, preset
     def make_plan():
         return plan_runs(reg, resolver, tracks=args["tracks"], initializers=args["inits"], solvers=args["solvers"],
                          vehicles=args["vehicles"], repetitions=args["repeat"], step_m=args["step_m"],
-                         options=args["options"])
+                         options=args["options"], vary=args.get("vary") or None)
 
     plan = make_plan()  # every input checked before anything is prepared or run
     changed = reg.pm.hook.racebench_before_runs(tracks=plan.request["tracks"], registry=reg, console=console,
@@ -387,7 +392,7 @@ def _resume_args(stored: dict, args: dict, given: list[str], root: Path, shown: 
     display-only options (``shown``) are no part of a plan: they are kept, never compared."""
     plan = dict(stored["command"])
     for param in given:
-        key = {"option_pairs": "options", "seed_mode": "options"}.get(param, param)
+        key = {"option_pairs": "options", "seed_mode": "options", "vary_pairs": "vary"}.get(param, param)
         mine, theirs = args[key], plan.get(key)
         if key == "options":
             mine = {k: str(v) for k, v in mine.items() if k not in shown}

@@ -12,6 +12,7 @@ import difflib
 import hashlib
 import itertools
 import json
+import math
 import warnings
 from dataclasses import asdict, dataclass, field
 from typing import Any, Iterable
@@ -21,7 +22,7 @@ from racebench.errors import InputError, RacebenchError
 from racebench.harness.plugins import Registry
 from racebench.options import defaults, parse_plugin_options, split_options
 from racebench.track import DEFAULT_STEP_M, MIN_GRID_POINTS, CrossoverNotice, Track
-from racebench.vehicle import Vehicle, parameter_hash
+from racebench.vehicle import Vehicle, numeric_fields, parameter_hash, variant_name
 
 AUTO_VEHICLE = "auto"
 
@@ -190,10 +191,69 @@ def check_grid(track: Track, step_requested_m: float) -> None:
         )
 
 
+def parse_vary(pairs: Iterable[str]) -> dict[str, list[float]]:
+    """``--vary FIELD=a,b,c`` or ``FIELD=lo:hi:step`` (``hi`` included when on the step) → field →
+    values, in the order given; ``FIELD`` is a numeric field of the vehicle TOML, dotted as in
+    the file (:func:`racebench.vehicle.numeric_fields`). A bad field, a value that is no number
+    or an empty range is one error naming the argument."""
+    known = numeric_fields()
+    out: dict[str, list[float]] = {}
+    for pair in pairs:
+        field_name, eq, spec = (p.strip() for p in pair.partition("="))
+        where = f"--vary {pair}"
+        if not eq or not field_name or not spec:
+            raise InputError(f"{where}: expected FIELD=a,b,c or FIELD=lo:hi:step (e.g. aero.drag_coeff_kgpm=0.7:0.9:0.05)")
+        if field_name not in known:
+            close = difflib.get_close_matches(field_name, known, n=1, cutoff=0.5)
+            hint = f"; did you mean {close[0]}?" if close else "; the fields are those of the vehicle TOML (docs/vehicles.md)"
+            raise InputError(f"{where}: unknown vehicle field '{field_name}'{hint}")
+        if field_name in out:
+            raise InputError(f"{where}: field '{field_name}' is varied twice")
+        out[field_name] = _vary_values(spec, where)
+    return out
+
+
+def _vary_values(spec: str, where: str) -> list[float]:
+    def number(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise InputError(f"{where}: '{text.strip()}' is not a number") from None
+        if value != value or value in (float("inf"), float("-inf")):
+            raise InputError(f"{where}: '{text.strip()}' is not a finite number")
+        return value
+
+    if ":" in spec:
+        parts = spec.split(":")
+        if len(parts) != 3:
+            raise InputError(f"{where}: a range is lo:hi:step")
+        lo, hi, step = (number(p) for p in parts)
+        if step <= 0 or hi < lo:
+            raise InputError(f"{where}: empty range (needs lo ≤ hi and step > 0)")
+        count = math.floor((hi - lo) / step + 1e-9) + 1
+        limits.check_count(count, limits.MAX_RUNS, f"{where}: values", "MAX_RUNS")
+        return [round(lo + i * step, 12) for i in range(count)]
+    values = [number(p) for p in spec.split(",") if p.strip()]
+    if not values:
+        raise InputError(f"{where}: no values")
+    return list(dict.fromkeys(values))
+
+
+def vary_grid(vary: dict[str, list[float]] | None) -> list[dict[str, float]]:
+    """Every combination of the varied fields' values (the first field slowest); [{}] for none."""
+    if not vary:
+        return [{}]
+    return [dict(zip(vary, combo)) for combo in itertools.product(*vary.values())]
+
+
 def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initializers, solvers,
               vehicles=AUTO_VEHICLE, repetitions: int = 1, step_m: float = DEFAULT_STEP_M,
-              options: dict[str, str] | None = None) -> Plan:
-    """The cross product, everything checked: a typo or a bad value fails here, once."""
+              options: dict[str, str] | None = None, vary: dict[str, list[float]] | None = None) -> Plan:
+    """The cross product, everything checked: a typo or a bad value fails here, once.
+
+    ``vary`` (``--vary``) turns each vehicle into its variants, one per combination of the
+    varied fields (:func:`vary_grid`), named ``<vehicle>@field=value,...``
+    (:func:`racebench.vehicle.variant_name`): the name and the parameters enter the run key."""
     if not step_m > 0:
         raise InputError(f"--step must be > 0 (got {step_m:g})")
     limits.check_count(repetitions, limits.MAX_REPEAT, "--repeat", "MAX_REPEAT")
@@ -208,11 +268,14 @@ def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initialize
     vehicle_specs = list(dict.fromkeys(split_names(vehicles) or [AUTO_VEHICLE]))
     sweeps = option_sweeps(options or {})
     parsed = [_parse_options(registry, init_names, solver_names, combo) for combo in sweeps]
-    limits.check_count(len(track_names) * len(vehicle_specs) * len(init_names) * len(solver_names) * len(parsed)
-                       * repetitions, limits.MAX_RUNS, "runs in this plan", "MAX_RUNS")
+    variants = vary_grid(vary)
+    limits.check_count(len(track_names) * len(vehicle_specs) * len(variants) * len(init_names) * len(solver_names)
+                       * len(parsed) * repetitions, limits.MAX_RUNS, "runs in this plan", "MAX_RUNS")
     plan.request = {"tracks": track_names, "vehicles": vehicle_specs, "initializers": init_names,
                     "solvers": solver_names, "repeat": repetitions, "step_m": step_m,
                     "options": dict(sorted((options or {}).items()))}
+    if vary:
+        plan.request["vary"] = vary
     loaded = {t: quiet_load(resolver, t, step_m) for t in track_names}
     for track in loaded.values():
         check_grid(track, step_m)
@@ -222,10 +285,14 @@ def plan_runs(registry: Registry, resolver: TrackResolver, *, tracks, initialize
         if v != AUTO_VEHICLE and v not in vehicles_by_spec:
             vehicles_by_spec[v] = registry.vehicle(v)
     seen: set[str] = set()
-    for tname, vspec, init, solver, (init_opts, solver_opts) in itertools.product(
-            track_names, vehicle_specs, init_names, solver_names, parsed):
+    for tname, vspec, values, init, solver, (init_opts, solver_opts) in itertools.product(
+            track_names, vehicle_specs, variants, init_names, solver_names, parsed):
         track = loaded[tname]
         vname = track.vehicle if vspec == AUTO_VEHICLE else vspec
+        if values:
+            vname = variant_name(vname, values)
+            if vname not in vehicles_by_spec:
+                vehicles_by_spec[vname] = registry.vehicle(vname)
         vehicle = vehicles_by_spec[vname]
         base = RunSpec(track=tname, vehicle=vname, initializer=init, solver=solver, step_m=step_m,
                        init_options=init_opts[init][0], solver_options=solver_opts[solver][0],

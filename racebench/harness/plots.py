@@ -56,6 +56,24 @@ def _style(i: int, label: str) -> dict:
     return {"color": seed_color(label), "ls": _DASHES[i % len(_DASHES)], "lw": 1.6 - 0.3 * (i % 4)}
 
 
+def plot_sweep(series: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]], path: Path | str, xlabel: str,
+               title: str = "") -> Path:
+    """A setup sweep: one panel per metric (lap time, iterations, ...), one line per seed.
+
+    ``series``: ``{metric label: {seed label: (values of the varied field, metric)}}``."""
+    fig, axes = plt.subplots(len(series), 1, figsize=(7, 2.8 * len(series) + 0.6), sharex=True, squeeze=False)
+    for ax, (metric, lines) in zip(axes[:, 0], series.items()):
+        for i, (label, (x, y)) in enumerate(lines.items()):
+            order = np.argsort(x)
+            ax.plot(np.asarray(x)[order], np.asarray(y)[order], marker="o", ms=4, label=label, **_style(i, label))
+        ax.set_ylabel(metric)
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_title(title)
+    axes[0, 0].legend(fontsize=8)
+    axes[-1, 0].set_xlabel(xlabel)
+    return save_figure(fig, path, dpi=130)
+
+
 def plot_speed_profiles(profiles: dict[str, tuple[np.ndarray, np.ndarray]], path: Path | str,
                         title: str = "") -> Path:
     """v(s) of several runs: ``{label: (s_m, v_mps)}``."""

@@ -18,7 +18,7 @@ from racebench.errors import InputError, PluginError
 from racebench.harness import hookspecs
 from racebench.options import Option
 from racebench.types import Initializer, Solver, TrackProvider
-from racebench.vehicle import Vehicle, load_vehicle
+from racebench.vehicle import Vehicle, load_vehicle, split_variant, with_values
 
 ENTRY_POINT_GROUP = "racebench"
 PLUGINS_ENV = "RACEBENCH_PLUGINS"
@@ -79,7 +79,11 @@ class Registry:
         return table[name]
 
     def vehicle(self, spec: str) -> Vehicle:
-        """A registered vehicle by name, or a TOML file path."""
+        """A registered vehicle by name, or a TOML file path; ``<either>@field=value,...`` is a
+        variant of it (a ``--vary`` sweep's point)."""
+        base, values = split_variant(spec)
+        if values:
+            return with_values(self.vehicle(base), values, spec)
         if spec.endswith(".toml") or Path(spec).exists():  # a path: load_vehicle refuses a pipe or device
             return load_vehicle(spec)
         return self.get("vehicles", spec)

@@ -14,11 +14,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
 import pandas as pd
 
 from racebench.errors import Notice
 from racebench.harness import stats
 from racebench.harness.results import ResultStore, atomic_write_bytes
+from racebench.vehicle import split_variant
 
 STUDY = "Efficient Trajectory Optimization for Autonomous Racing via Formula-1 Data-Driven Initialization"
 STUDY_TABLE_II = {
@@ -465,7 +467,8 @@ def _run_facts(frame: pd.DataFrame) -> list[str]:
 FIGURES = [("box", "Iterations and times per seed (box plots over tracks)"),
            ("convergence", "Convergence per track (objective, primal and dual infeasibility)"),
            ("lines", "Each seed's line and the optimum it led to (speed as colour)"),
-           ("speed", "Speed profiles of the optima")]
+           ("speed", "Speed profiles of the optima"),
+           ("sweep", "Setup sweeps (--vary): lap time and iterations against the varied field")]
 
 
 def markdown(rep: Report) -> str:
@@ -659,4 +662,44 @@ def write_plots(store: ResultStore, frame: pd.DataFrame, table2: pd.DataFrame, f
             if groups and sblock.notna().any().any():
                 out.append(plot_boxes(groups, folder / f"box-{name}-{_stem(solver)}.png", ylabel,
                                       title=f"{solver}: {ylabel} per seed (over tracks)"))
+    return out + sweep_plots(ok, folder)
+
+
+SWEEP_METRICS = (("lap_time_s", "lap time [s]"), ("iterations", "iterations"), ("solve_time_s", "solve time [s]"))
+"""What a sweep plot draws against the varied field (the columns a row has)."""
+
+
+def sweep_plots(ok: pd.DataFrame, folder: Path) -> list[Path]:
+    """Per track, solver, base vehicle and varied field of the ``--vary`` variants
+    (``f1@field=value,...``): lap time, iterations and solve time against the field's value,
+    one line per seed (and per value of the other varied fields)."""
+    from racebench.harness.plots import plot_sweep
+
+    if ok.empty:
+        return []
+    parsed = [split_variant(str(v)) for v in ok.vehicle]
+    ok = ok.assign(sweep_base=[b for b, _ in parsed], sweep_values=[v for _, v in parsed])
+    out: list[Path] = []
+    varied = ok[[bool(v) for v in ok.sweep_values]]
+    for (track, solver, base), block in varied.groupby(["track", "solver", "sweep_base"], sort=True):
+        fields_ = sorted({f for v in block.sweep_values for f in v})
+        for field_ in fields_:
+            series: dict[str, dict] = {}
+            for metric, label in SWEEP_METRICS:
+                if metric not in block:
+                    continue
+                lines: dict[str, tuple[list, list]] = {}
+                for _, r in block.sort_values("run_key").iterrows():
+                    values = r.sweep_values
+                    others = ", ".join(f"{k}={v:g}" for k, v in values.items() if k != field_)
+                    name = _label(r, block.seed_mode.nunique()) + (f" · {others}" if others else "")
+                    xs, ys = lines.setdefault(name, ([], []))
+                    if field_ in values and pd.notna(r[metric]):
+                        xs.append(values[field_])
+                        ys.append(float(r[metric]))
+                series[label] = {k: (np.array(x), np.array(y)) for k, (x, y) in lines.items() if x}
+            series = {k: v for k, v in series.items() if v}
+            if series:
+                out.append(plot_sweep(series, folder / f"sweep-{_stem(track, solver, base, field_)}.png", field_,
+                                      title=f"{track} · {solver} · {base}: sweep of {field_}"))
     return out

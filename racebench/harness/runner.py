@@ -28,6 +28,7 @@ from racebench.harness.plugins import Registry, load_registry
 from racebench.harness.records import RunRecord, Status
 from racebench.harness.results import ResultStore
 from racebench.types import RESULTS_FOLDER, InitialGuess, seed_line
+from racebench.vehicle import split_variant
 
 
 @functools.cache
@@ -181,8 +182,10 @@ def reads_results(spec: RunSpec, registry: Registry) -> bool:
 
 
 def chain_key(spec: RunSpec) -> tuple:
-    """What the runs of one chain share: everything but the vehicle (a ``--vary`` sweep's variants)."""
-    return (spec.track, spec.initializer, spec.solver, spec.repetition, spec.step_m, spec.init_options, spec.solver_options)
+    """What the runs of one chain share: everything but the variant of the vehicle (the points of
+    a ``--vary`` sweep of one base vehicle)."""
+    return (spec.track, split_variant(spec.vehicle)[0], spec.initializer, spec.solver, spec.repetition, spec.step_m,
+            spec.init_options, spec.solver_options)
 
 
 def waves(specs: list[RunSpec], registry: Registry) -> list[list[RunSpec]]:
