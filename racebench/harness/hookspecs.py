@@ -21,7 +21,16 @@ hookspec = pluggy.HookspecMarker("racebench")
 
 @hookspec
 def racebench_initializers() -> list:
-    """Return :class:`racebench.types.Initializer` objects (seed lines: ``cl``, ``gt``, ...)."""
+    """Return :class:`racebench.types.Initializer` objects (seed lines: ``cl``, ``gt``, ...).
+
+    ``generate`` returns a :class:`racebench.raceline.Raceline` or a
+    :class:`racebench.types.InitialGuess`: a line with a solver's stored state (primal values with
+    or without multipliers), which a solver with ``takes_initial_guess`` restarts from (``mintime``:
+    IPOPT's warm start) and every other solver sees as its line. An initializer that reads earlier
+    results sets ``uses_results_folder = True`` and gets the run's folder in its options under
+    :data:`racebench.types.RESULTS_FOLDER`; its optional ``source_problem(track, options, planned)``
+    is asked before any run (the ``warm`` initializer, docs/architecture.md).
+    """
 
 
 @hookspec
