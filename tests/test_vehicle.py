@@ -108,3 +108,20 @@ def test_a_vehicle_path_that_is_a_pipe_is_refused_unread(tmp_path):
     os.mkfifo(fifo)
     with pytest.raises(InputError, match="car.toml: not a regular file"):
         load_vehicle(fifo)
+
+
+def test_a_variant_is_the_vehicle_with_its_fields_changed_and_checked(f1):
+    from racebench.vehicle import numeric_fields, split_variant, variant_name, vehicle_from_dict, vehicle_to_dict, with_values
+
+    assert vehicle_from_dict(vehicle_to_dict(f1)) == f1  # the TOML layout round-trips
+    name = variant_name("f1", {"tyres.rear.eps": -0.1, "chassis.mass_kg": 850.0})
+    assert name == "f1@tyres.rear.eps=-0.1,chassis.mass_kg=850"
+    assert split_variant(name) == ("f1", {"tyres.rear.eps": -0.1, "chassis.mass_kg": 850.0})
+    assert split_variant("cars/my@car.toml") == ("cars/my@car.toml", {})
+    car = with_values(f1, split_variant(name)[1], name)
+    assert car.name == name and car.mass_kg == 850.0 and car.tyre_rear.eps == -0.1 and car.tyre_front == f1.tyre_front
+    assert "aero.cl_a_m2" in numeric_fields() and "tyres.front.B" in numeric_fields()
+    with pytest.raises(InputError, match=r"vehicle 'x': unknown field 'aero.cl'"):
+        with_values(f1, {"aero.cl": 1.0}, "x")
+    with pytest.raises(InputError, match=r"field 'chassis.mass_kg' must be > 0"):
+        with_values(f1, {"chassis.mass_kg": -1.0}, "x")
