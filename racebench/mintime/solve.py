@@ -88,8 +88,8 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
                   on_iteration: OnIteration | None = None, guess: StoredSolution | None = None) -> MintimeRun:
     """Solve on ``cfg.step_m`` from ``guess`` (a stored solution, mapped onto this grid and car:
     :mod:`racebench.mintime.warm`) or from ``seed`` (through a coarse pass when
-    ``cfg.coarse_step_m``, whose solution then seeds the fine solve the same way, multipliers
-    included); ``on_iteration`` is told of every IPOPT iteration of every pass (display only)."""
+    ``cfg.coarse_step_m``, whose solution then seeds the fine solve the same way: another grid,
+    so its primal values only); ``on_iteration`` is told of every IPOPT iteration of every pass (display only)."""
     timings = {"build": 0.0, "compile": 0.0, "seed": 0.0, "ipopt": 0.0, "function_evals": 0.0}
     coarse_sol = None
     source = guess
@@ -122,8 +122,8 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
         point = warm_point(source, tr)
         w0, lam_x0, lam_g0 = point.w, point.lam_x, point.lam_g
         violation = tr.violation(w0)
-        start = warm_start(violation, True, cfg.ipopt)
-        if start is None:  # too far off for its multipliers: its primal values, a moderate start
+        start = warm_start(violation, point.lam_x is not None, cfg.ipopt)
+        if start is None:  # no multipliers (another grid) or too far off: its primal values, a moderate start
             lam_x0 = lam_g0 = None
             start = barrier_start(min(violation, CONSISTENT), cfg)
     else:

@@ -8,21 +8,21 @@ name, parameter hash and parameters, and the settings that shape the NLP (``path
 
 **Mapped** (:func:`warm_point`) onto any transcription of a track with the same block layout:
 - another step: every block column (states at the grid points, controls, collocation states,
-  γ_y) and every constraint row is interpolated along the lap at its own position in its
-  interval (a state at τ = 0, a control at τ = ½, collocation point j at τ_j, path rows at the
-  interval's end, rate rows at its start), periodically, by the fraction of the lap (so a track
-  whose length changed a little maps too). The multipliers of point constraints (bounds, path,
-  rates) scale with the interval (h_new / h_old): each stands for its share of the lap; those of
-  the collocation and continuity rows are the costate and do not;
+  γ_y) is interpolated along the lap at its own position in its interval (a state at τ = 0, a
+  control at τ = ½, collocation point j at τ_j), periodically, by the fraction of the lap (so a
+  track whose length changed a little maps too). The multipliers are dropped: interpolated
+  (and scaled with the interval length) they cost iterations instead of saving them (Spielberg,
+  12 m → 3 m: 239 fine iterations against 90 with the primal point only; docs/seeds.md);
 - another vehicle: the same physical states and controls and the same multipliers, rescaled by
   the new vehicle's variable scales, then clipped into the new bounds (speed, steering, forces,
   track limits of the new width).
 
-**Started** (:func:`warm_start`): a point with multipliers gets IPOPT's warm start
+**Started** (:func:`warm_start`): a point with multipliers (the same grid) gets IPOPT's warm start
 (``warm_start_init_point``) with a barrier start and pushes chosen from its scaled violation θ₀:
 μ₀ = 1e-9 for θ₀ ≤ 1e-3 (the optimum itself: docs/seeds.md, 0–7 iterations), 1e-7 for θ₀ ≤ 0.1
-(a neighbouring car setup), 1e-3 for θ₀ ≤ 10 (another step, another car); a worse one gives only
-its primal values, with the full seed's start rule. A warm start that does not
+(a neighbouring car setup), 1e-3 for θ₀ ≤ 10 (another car); a point without multipliers (another
+step, the coarse pass of ``coarse_step_m``) or a worse one gives its primal values only, at
+μ₀ = bound push = ``warm_mu_init`` / ``warm_bound_push``. A warm start that does not
 converge is repeated from the line with the configured start (:func:`racebench.mintime.solve.solve_mintime`).
 """
 
@@ -72,14 +72,11 @@ def column_offsets(tr) -> np.ndarray:
     return np.concatenate([np.zeros(NX), np.full(NU, 0.5), np.repeat(tau, NX), tau[:tr.n_alg]])
 
 
-def row_layout(tr) -> tuple[np.ndarray, np.ndarray]:
-    """Per constraint row of an interval: its position τ and whether it is a dynamics row
-    (collocation, continuity: multiplier = costate, not scaled with the interval)."""
-    d = tr.grid.colloc.degree
-    tau = tr.grid.colloc.tau[1:]
-    pos = np.concatenate([np.repeat(tau, NX), np.ones(NX), np.ones(7), np.zeros(3), np.repeat(tau[:tr.n_alg], 6)])
-    dyn = np.concatenate([np.ones(NX * d + NX, bool), np.zeros(10 + 6 * tr.n_alg, bool)])
-    return pos, dyn
+def rows_per_interval(tr) -> int:
+    """Constraint rows of one interval: collocation, continuity, power, friction ×4, load
+    transfer, pedal, rates ×3, and 6 path rows per collocation point with ``path_points=all``."""
+    nx_rows = NX * tr.grid.colloc.degree + NX
+    return nx_rows + 10 + 6 * tr.n_alg
 
 
 def stored_solution(tr, sol, vehicle_hash: str) -> StoredSolution:
@@ -138,21 +135,17 @@ def warm_point(stored: StoredSolution, tr) -> WarmPoint:
     n_old, n_new, block = int(meta["intervals"]), tr.grid.n, tr.BLOCK
     old_scale, new_scale = np.asarray(a["column_scales"], float), column_scales(tr)
     offsets = column_offsets(tr)
-    ratio = tr.grid.h_m / float(meta["step_m"])
     z = _resample(np.asarray(a["w"], float).reshape(n_old, block) * old_scale, offsets, n_old, n_new)
     w = np.clip((z / new_scale).ravel(), tr.lbx, tr.ubx)
-    lz = _resample(np.asarray(a["lam_x"], float).reshape(n_old, block) / old_scale, offsets, n_old, n_new)
-    lam_x = (lz * new_scale * ratio).ravel()
-    pos, dyn = row_layout(tr)
-    rows = len(pos)
+    if n_old != n_new:  # multipliers do not survive a change of grid (measured: docs/seeds.md)
+        return WarmPoint(w=w, lam_x=None, lam_g=None)
+    lam_x = (np.asarray(a["lam_x"], float).reshape(n_old, block) / old_scale * new_scale).ravel()
+    rows = rows_per_interval(tr)
     lam_g_old = np.asarray(a["lam_g"], float)
-    lg = _resample(lam_g_old[:n_old * rows].reshape(n_old, rows), pos, n_old, n_new)
-    lg[:, ~dyn] *= ratio
     tail = np.zeros(len(tr.lbg) - n_new * rows)
-    narrow_old = np.asarray(a.get("narrow_idx", np.zeros(0, np.int64)))
-    if n_old == n_new and len(tail) == len(lam_g_old) - n_old * rows and np.array_equal(narrow_old, tr.narrow_idx):
+    if len(tail) == len(lam_g_old) - n_old * rows and np.array_equal(a.get("narrow_idx", np.zeros(0)), tr.narrow_idx):
         tail = lam_g_old[n_old * rows:]
-    return WarmPoint(w=w, lam_x=lam_x, lam_g=np.concatenate([lg.ravel(), tail]))
+    return WarmPoint(w=w, lam_x=lam_x, lam_g=np.concatenate([lam_g_old[:n_old * rows], tail]))
 
 
 WARM_STARTS = ((NEAR_SOLUTION, 1e-9), (NEARBY, 1e-7), (FAR, 1e-3))

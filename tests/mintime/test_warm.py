@@ -59,7 +59,7 @@ def test_a_solution_mapped_to_a_finer_grid_and_another_car_stays_inside_the_boun
     fine = solver_track(hairpin, STEP_M / 2)
     tr = Transcription(fine, other, parse_options({"step_m": str(STEP_M / 2)}, other))
     point = warm_point(stored, tr)
-    assert point.w.shape == point.lam_x.shape == (tr.n_vars,) and point.lam_g.shape == tr.lbg.shape
+    assert point.w.shape == (tr.n_vars,) and point.lam_x is None and point.lam_g is None  # another grid: primal only
     assert np.all(point.w >= tr.lbx) and np.all(point.w <= tr.ubx)
     x, u, _xc = tr.unpack(point.w)
     assert x[:, 0].max() <= 70.0 + 1e-9 and np.abs(u[:, 0]).max() <= 0.2 + 1e-12
@@ -67,6 +67,11 @@ def test_a_solution_mapped_to_a_finer_grid_and_another_car_stays_inside_the_boun
     # on the finer grid the states follow the stored ones along s (the speed profile keeps its range)
     v_old = stored.arrays["w"].reshape(stored.meta["intervals"], -1)[:, 0] * stored.arrays["column_scales"][0]
     assert x[:, 0].min() == pytest.approx(v_old.min(), rel=0.05)
+    # the same grid, the other car: multipliers too, of the NLP's sizes
+    same = Transcription(solver_track(hairpin, STEP_M), other, parse_options({"step_m": str(STEP_M)}, other))
+    point = warm_point(stored, same)
+    assert point.lam_x.shape == (same.n_vars,) and point.lam_g.shape == same.lbg.shape
+    assert np.all(point.w >= same.lbx) and np.all(point.w <= same.ubx)
 
 
 def test_another_nlp_layout_is_refused_with_one_line(hairpin, f1, optimum):
