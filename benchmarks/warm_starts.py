@@ -9,8 +9,8 @@ Prints one Markdown table per part, with the machine and the load average beside
 - **floor**: a cold solve, then the same problem warm-started from its own stored solution
   (mapped through :mod:`racebench.mintime.warm` like any other source);
 - **coarse**: a cold fine solve against ``coarse_step_m`` = each of ``--coarse`` (the coarse
-  solution handed on with its multipliers, the default now) and the same with the primal only
-  (the behaviour before; ``mu_init``/``bound_push`` = the warm options 1e-3);
+  solution's primal values, μ₀ = bound push = 1e-3; the row with its multipliers in
+  docs/seeds.md was measured with this script at commit 9d8feb7, before they were dropped);
 - **sweep**: c_l·A over ``--cla`` (front/rear balance kept): every point cold, then the chain —
   the first point cold, each further one warm-started from its finished neighbour. Each lap is
   compared with its own cold solve.
@@ -33,9 +33,8 @@ if "RACEBENCH_DATA" not in os.environ and (REPO.parent / "shared" / "data").is_d
 
 from racebench.harness.machine import machine_info  # noqa: E402
 from racebench.mintime.config import OPTIONS, config_from_values  # noqa: E402
-from racebench.mintime.nlp import Transcription  # noqa: E402
-from racebench.mintime.solve import solve_mintime, solver_track  # noqa: E402
-from racebench.mintime.warm import stored_solution, warm_point  # noqa: E402
+from racebench.mintime.solve import solve_mintime  # noqa: E402
+from racebench.mintime.warm import stored_solution  # noqa: E402
 from racebench.options import defaults  # noqa: E402
 from racebench.plugins.tracks.tum import TumTracks  # noqa: E402
 from racebench.raceline import Raceline  # noqa: E402
@@ -80,16 +79,6 @@ def floor(track, car, step_m: float) -> list[str]:
             f"| warm from its own stored solution | {warm.solution.iterations} | {t_warm:.1f} | {warm.solution.lap_time_s:.4f} |"]
 
 
-def primal_only(track, car, step_m: float, coarse_m: float):
-    """The coarse-to-fine of before: the coarse solution's primal values only, μ₀ = push = 1e-3."""
-    line = Raceline(track, np.zeros(track.n_points))
-    coarse = solve_mintime(line, car, config(car, coarse_m))
-    tr = Transcription(solver_track(track, step_m), car, config(car, step_m))
-    point = warm_point(stored_solution(coarse.transcription, coarse.solution, ""), tr)
-    sol = tr.solve(point.w, ipopt={"mu_init": 1e-3, "bound_push": 1e-3, "bound_frac": 1e-3})
-    return coarse.solution.iterations, sol
-
-
 def coarse_part(track, car, step_m: float, coarse_steps: list[float]) -> list[str]:
     line = Raceline(track, np.zeros(track.n_points))
     cold, t_cold = timed(lambda: solve_mintime(line, car, config(car, step_m)))
@@ -99,12 +88,9 @@ def coarse_part(track, car, step_m: float, coarse_steps: list[float]) -> list[st
             f"{cold.initial_violation:.2g} | {cold.start_mu_init:g} |"]
     for c in coarse_steps:
         run, t = timed(lambda: solve_mintime(line, car, config(car, step_m, coarse_step_m=c)))
-        rows.append(f"| coarse {c:g} m → {step_m:g} m, with multipliers | {run.coarse.iterations} | "
+        rows.append(f"| coarse {c:g} m → {step_m:g} m | {run.coarse.iterations} | "
                     f"{run.solution.iterations} | {t:.1f} | {t / t_cold:.2f} | {run.solution.lap_time_s:.4f} | "
                     f"{run.initial_violation:.2g} | {run.start_mu_init:g} |")
-        (c_it, sol), t = timed(lambda: primal_only(track, car, step_m, c))
-        rows.append(f"| coarse {c:g} m → {step_m:g} m, primal only (before) | {c_it} | {sol.iterations} | {t:.1f} | "
-                    f"{t / t_cold:.2f} | {sol.lap_time_s:.4f} | | 0.001 |")
     return rows
 
 
