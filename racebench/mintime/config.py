@@ -19,12 +19,20 @@ SEEDS = ("geometry", "full")
 SCALINGS = ("vehicle", "tum", "none")
 BUILDS = ("mapped", "sx", "mx")
 COMPILES = ("auto", "on", "off")
+NLP_SOLVERS = ("ipopt", "fatrop")
 
 def _check_ipopt(name: str, value, where: str):
     """An ``ipopt.<name>`` value checked by IPOPT's own option list (CasADi imported only then)."""
     from racebench.mintime.ipopt_options import check_ipopt_option
 
     return check_ipopt_option(name, value, where)
+
+
+def _check_fatrop(name: str, value, where: str):
+    """A ``fatrop.<name>`` value whose name fatrop knows (tried on a toy problem; CasADi imported only then)."""
+    from racebench.mintime.stages import check_fatrop_option
+
+    return check_fatrop_option(name, value, where)
 
 
 OPTIONS: tuple[Option, ...] = (
@@ -49,6 +57,9 @@ OPTIONS: tuple[Option, ...] = (
     Option("verify", bool, True, "re-evaluate the solution's constraints on a 10× finer grid and record the violations"),
     Option("progress", int, 0, "show IPOPT's iterations as they run (0 = off): on a terminal in place on the progress line, else a line every N iterations; display only, the run key and results do not change", low=0, display=True),
     Option("ipopt.*", str, None, "any IPOPT option, passed through (numbers converted; name and value checked against IPOPT's own option list before the first run)", check=_check_ipopt),
+    Option("nlp_solver", str, "ipopt", "the NLP solver: ipopt (MUMPS on the whole sparse KKT system) or fatrop (the same NLP in stage order, Riccati recursion; falls back to IPOPT with the reason in the row when it fails)", choices=NLP_SOLVERS),
+    Option("fatrop_stall_s", float, 30.0, "nlp_solver=fatrop: stop fatrop (and fall back to IPOPT) when it prints no new line for this long [s] (it has been seen to loop inside one iteration)", low=0, low_open=True),
+    Option("fatrop.*", str, None, "any fatrop option (nlp_solver=fatrop), passed through (numbers converted; the name checked with fatrop before the first run)", check=_check_fatrop),
 )
 """The solver's options (``-o mintime.<key>=<value>``), checked by the harness before any run."""
 
@@ -81,6 +92,21 @@ class MintimeConfig:
     progress: int = 0
     """Show IPOPT's iterations: a line every N in a log (display only)."""
     ipopt: dict = field(default_factory=dict)
+    nlp_solver: str = "ipopt"
+    fatrop_stall_s: float = 30.0
+    fatrop: dict = field(default_factory=dict)
+
+    def fatrop_options(self, start: dict | None = None) -> dict:
+        """fatrop's options: iteration cap, tolerance, barrier start (``start``: IPOPT's start
+        options of this solve, their fatrop namesakes taken), then ``fatrop.*``. fatrop has no
+        wall-time cap (``max_time_s`` applies to IPOPT only). ``acceptable_iter`` is set out of
+        reach so that fatrop's success always means the tolerance was met."""
+        opts = {"max_iter": self.max_iter, "tol": self.tol, "mu_init": self.mu_init,
+                "acceptable_iter": 10 ** 9, "print_level": 5}
+        start = {**self.ipopt, **(start or {})}
+        opts.update({k: v for k, v in start.items() if k in ("mu_init", "bound_push", "bound_frac")})
+        opts.update(self.fatrop)
+        return opts
 
     def ipopt_options(self) -> dict:
         opts = {

@@ -199,6 +199,12 @@ class NlpSolution:
     w: np.ndarray | None = None
     lam_g: np.ndarray | None = None
     lam_x: np.ndarray | None = None
+    nlp_solver: str = "ipopt"
+    """The solver whose answer this is (``ipopt`` after a fallback)."""
+    fallback_reason: str = ""
+    """Why the configured structured solver's answer is not used ("" when it is)."""
+    attempt_timings_s: dict = field(default_factory=dict)
+    """Wall time and iterations of a structured attempt that failed (fallback only)."""
 
 
 class Transcription:
@@ -387,6 +393,17 @@ class Transcription:
         self._solvers: dict[str, ca.Function] = {}
         self._callback: IterationCallback | None = None
         self.solver = self.solver_with({})
+        self.stages, self.structure_problem = None, ""
+        """The stage-ordered NLP of ``nlp_solver=fatrop`` (None: IPOPT only, or why not)."""
+        if self.cfg.nlp_solver == "fatrop":
+            from racebench.mintime.stages import StageLayout, StructureUnavailable
+
+            try:
+                self.stages = StageLayout(self)
+            except StructureUnavailable as exc:
+                self.structure_problem = str(exc)
+            else:
+                self.compile_time_s += self.stages.compile_time_s
 
     def compiles(self) -> bool:
         """Whether to compile the interval functions: ``on``, or ``auto`` on a grid of at least
@@ -434,6 +451,36 @@ class Transcription:
     # ------------------------------------------------------------------ solve
     def solve(self, w0: np.ndarray, lam_x0=None, lam_g0=None, ipopt: dict | None = None,
               on_iteration: OnIteration | None = None) -> NlpSolution:
+        """The configured NLP solver from ``w0``; with ``nlp_solver=fatrop`` the stage-ordered
+        NLP, and IPOPT from the same ``w0`` when that is unavailable, raises or does not
+        converge (the reason in ``fallback_reason``: never a silently different answer)."""
+        if self.cfg.nlp_solver != "fatrop":
+            return self.solve_ipopt(w0, lam_x0, lam_g0, ipopt, on_iteration)
+        from racebench.mintime.stages import StructuredFailure
+
+        reason, attempt = self.structure_problem, {}
+        if self.stages is not None:
+            try:
+                return self._solve_fatrop(w0, ipopt)
+            except StructuredFailure as exc:
+                reason, attempt = str(exc), exc.attempt
+        sol = self.solve_ipopt(w0, lam_x0, lam_g0, ipopt, on_iteration)
+        sol.fallback_reason, sol.attempt_timings_s = reason, attempt
+        return sol
+
+    def _solve_fatrop(self, w0: np.ndarray, ipopt: dict | None) -> NlpSolution:
+        """fatrop on the stage-ordered NLP; IPOPT's start options of this solve (``ipopt``)
+        become their fatrop namesakes."""
+        res = self.stages.solve(np.clip(w0, self.lbx, self.ubx), self.cfg.fatrop_options(ipopt), self.cfg.fatrop_stall_s)
+        w = res["w"]
+        x, u, xc = self.unpack(w)
+        return NlpSolution(
+            x=x, u=u, xc=xc, lap_time_s=float(self.lap_time_fn(w)), objective=res["objective"],
+            return_status=res["return_status"], success=True, iterations=res["iterations"],
+            history=res["history"], timings_s=res["timings_s"], w=w, nlp_solver="fatrop")
+
+    def solve_ipopt(self, w0: np.ndarray, lam_x0=None, lam_g0=None, ipopt: dict | None = None,
+                    on_iteration: OnIteration | None = None) -> NlpSolution:
         """IPOPT from ``w0`` (clipped to the bounds); ``ipopt`` overrides options for this solve;
         ``on_iteration`` is told of every iteration (it does not change the solve)."""
         solver = self.solver_with(ipopt or {}, watched=True) if on_iteration else (

@@ -8,7 +8,9 @@ differentiation builds in tens of seconds, and evaluates as fast.
 
 The functions follow CasADi's nlpsol conventions so they can be given as the ``grad_f``,
 ``jac_g`` and ``hess_lag`` options: (x, p) → (f, ∇f); (x, p) → (g, ∂g/∂x);
-(x, p, λ_f, λ_g) → upper triangle of ∇²(λ_f f + λ_gᵀ g).
+(x, p, λ_f, λ_g) → upper triangle of ∇²(λ_f f + λ_gᵀ g). CasADi's fatrop interface calls its
+oracles with other outputs, so ``full_hessian=True`` adds them: (x, p) → ∇f alone and
+(x, p, λ_f, λ_g) → (∇ₓL, the whole symmetric ∇²L), L = λ_f f + λ_gᵀ g.
 """
 
 from __future__ import annotations
@@ -33,6 +35,10 @@ class MappedNlp:
     hess_lag: ca.Function
     compiled: CompiledFunctions | None = None
     """The compiled local functions (None: CasADi's virtual machine evaluates them)."""
+    grad_f_only: ca.Function | None = None
+    """(x, p) → ∇f (``full_hessian``: the gradient oracle fatrop calls)."""
+    hess_lag_full: ca.Function | None = None
+    """(x, p, λ_f, λ_g) → (∇ₓL, symmetric ∇²L) (``full_hessian``: fatrop's Hessian oracle)."""
 
 
 def _sparse_dm(rows, cols, vals, shape) -> ca.DM:
@@ -43,13 +49,15 @@ def _sparse_dm(rows, cols, vals, shape) -> ca.DM:
 
 
 def build_mapped_nlp(local: ca.Function, idx: np.ndarray, params: np.ndarray, n_vars: int,
-                     linear_rows: tuple[np.ndarray, np.ndarray] | None = None,
-                     compile: bool = False) -> MappedNlp:
+                     linear_rows: tuple | None = None,
+                     compile: bool = False, full_hessian: bool = False) -> MappedNlp:
     """Assemble the NLP of ``local(z, p) -> (g_k, f_k)`` over intervals k.
 
     ``idx``: (N, nz) global indices of z_k (distinct within a row); ``params``: (np, N);
-    ``linear_rows``: optional (row_of_entry, col_of_entry) of extra rows g = w[col] (one entry
-    per row, rows numbered 0.. after the interval rows); ``compile``: the local functions
+    ``linear_rows``: optional (row_of_entry, col_of_entry[, value_of_entry]) of extra linear rows
+    g = A w after the interval rows (rows numbered 0..; values 1 where not given, distinct
+    (row, col) pairs); ``full_hessian``: also the fatrop signatures (module docstring);
+    ``compile``: the local functions
     generated to C and compiled (:mod:`racebench.mintime.codegen`; the virtual machine when no
     compiler runs), the mapping and scattering around them stay CasADi's.
     """
@@ -73,10 +81,18 @@ def build_mapped_nlp(local: ca.Function, idx: np.ndarray, params: np.ndarray, n_
     jac_fn = ca.Function("jac_local", [z, p], [g_loc, ca.vertcat(*jac.nonzeros())], cse)
     grad_fn = ca.Function("grad_local", [z, p], [grad], cse)
     hess_fn = ca.Function("hess_local", [z, p, sigma, lam], [h_nz], cse)
-    compiled = compile_functions([g_fn, f_fn, jac_fn, grad_fn, hess_fn], ("g_local", "f_local")) if compile else None
+    local_fns = [g_fn, f_fn, jac_fn, grad_fn, hess_fn]
+    names = ["g_local", "f_local", "jac_local", "grad_local", "hess_local"]
+    if full_hessian:  # fatrop: the whole Hessian and the gradient of the Lagrangian
+        hess_full = ca.hessian(sigma * f_loc + ca.dot(lam, g_loc), z)
+        hf_rows, hf_cols = (np.asarray(a) for a in hess_full[0].sparsity().get_triplet())
+        hf_nz = ca.vertcat(*hess_full[0].nonzeros()) if hess_full[0].nnz() else ca.SX(0, 1)
+        local_fns.append(ca.Function("hess_full_local", [z, p, sigma, lam], [hf_nz, hess_full[1]], cse))
+        names.append("hess_full_local")
+    compiled = compile_functions(local_fns, ("g_local", "f_local")) if compile else None
     if compiled is not None:
-        c = compiled.functions
-        g_fn, f_fn, jac_fn, grad_fn, hess_fn = (c[k] for k in ("g_local", "f_local", "jac_local", "grad_local", "hess_local"))
+        local_fns = [compiled.functions[k] for k in names]
+    g_fn, f_fn, jac_fn, grad_fn, hess_fn = local_fns[:5]
 
     w = ca.MX.sym("w", n_vars)
     Z = _gather(w, idx)
@@ -86,10 +102,13 @@ def build_mapped_nlp(local: ca.Function, idx: np.ndarray, params: np.ndarray, n_
     g = ca.vec(G)
     n_lin = 0
     lin_cols = np.zeros(0, int)
+    lin_rows = lin_vals = np.zeros(0)
     if linear_rows is not None and len(linear_rows[0]):
-        lin_rows, lin_cols = (np.asarray(a, int) for a in linear_rows)
+        lin_rows, lin_cols = (np.asarray(a, int) for a in linear_rows[:2])
+        lin_vals = np.asarray(linear_rows[2], float) if len(linear_rows) > 2 else np.ones(len(lin_rows))
         n_lin = int(lin_rows.max()) + 1
-        g = ca.vertcat(g, w[lin_cols.tolist()])
+        A_lin = _sparse_dm(lin_rows, lin_cols, lin_vals, (n_lin, n_vars))
+        g = ca.vertcat(g, ca.mtimes(A_lin, w))
     f = ca.sum2(F)
     ng_total = ng * n + n_lin
 
@@ -115,10 +134,10 @@ def build_mapped_nlp(local: ca.Function, idx: np.ndarray, params: np.ndarray, n_
     sp_j = _sparsity(rows[order], cols[order], (ng_total, n_vars))
     jnz = ca.vec(JNZ)
     if n_lin:
-        jnz = ca.vertcat(jnz, ca.DM.ones(len(lin_rows)))
+        jnz = ca.vertcat(jnz, ca.DM(lin_vals))
     g_j = ca.vec(GJ)
     if n_lin:
-        g_j = ca.vertcat(g_j, w[lin_cols.tolist()])
+        g_j = ca.vertcat(g_j, ca.mtimes(A_lin, w))
     jac_g = ca.Function("nlp_jac_g", [w, ca.MX.sym("p", 0)],
                         [g_j, ca.MX(sp_j, jnz[vals_src[order].tolist()])], ["x", "p"], ["g", "jac_g_x"])
 
@@ -141,7 +160,23 @@ def build_mapped_nlp(local: ca.Function, idx: np.ndarray, params: np.ndarray, n_
     hnz = ca.mtimes(A_h, ca.vec(HNZ))
     hess_lag = ca.Function("nlp_hess_l", [w, ca.MX.sym("p", 0), lam_f, lam_g], [ca.MX(sp_h, hnz)],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-    return MappedNlp(f_and_g=(f, g), w=w, grad_f=grad_f, jac_g=jac_g, hess_lag=hess_lag, compiled=compiled)
+    out = MappedNlp(f_and_g=(f, g), w=w, grad_f=grad_f, jac_g=jac_g, hess_lag=hess_lag, compiled=compiled)
+    if full_hessian:
+        out.grad_f_only = ca.Function("nlp_grad_f", [w, ca.MX.sym("p", 0)], [ca.mtimes(A_grad, ca.vec(GR))],
+                                      ["x", "p"], ["grad_f_x"])
+        HF, GL = local_fns[5].map(n)(Z, P, lam_f, LAM)
+        grad_l = ca.mtimes(A_grad, ca.vec(GL))
+        if n_lin:
+            grad_l = grad_l + ca.mtimes(A_lin.T, lam_g[ng * n:])
+        fi = idx[np.repeat(np.arange(n), len(hf_rows)), np.tile(hf_rows, n)]
+        fj = idx[np.repeat(np.arange(n), len(hf_cols)), np.tile(hf_cols, n)]
+        uniq_f, inv_f = np.unique(np.stack([fj, fi], axis=1), axis=0, return_inverse=True)
+        A_hf = _sparse_dm(inv_f.ravel(), np.arange(len(fi)), np.ones(len(fi)), (len(uniq_f), len(fi)))
+        sp_hf = _sparsity(uniq_f[:, 1], uniq_f[:, 0], (n_vars, n_vars))
+        out.hess_lag_full = ca.Function("nlp_hess_l", [w, ca.MX.sym("p", 0), lam_f, lam_g],
+                                        [grad_l, ca.MX(sp_hf, ca.mtimes(A_hf, ca.vec(HF)))],
+                                        ["x", "p", "lam_f", "lam_g"], ["grad_gamma_x", "hess_gamma_x_x"])
+    return out
 
 
 def _gather(w: ca.MX, idx: np.ndarray) -> ca.MX:

@@ -50,7 +50,19 @@ class MintimeSolver:
             "initial_violation": run.initial_violation, "start_mu_init": run.start_mu_init,
             "start_fallback_iterations": float(run.fallback_iterations),
             "compiled": float(tr.compiled is not None),
+            "nlp_solver_fatrop": float(sol.nlp_solver == "fatrop"),
         }
+        notes = []
+        if cfg.nlp_solver == "fatrop":
+            fell_back = sol.nlp_solver != "fatrop" or (run.coarse is not None and run.coarse.nlp_solver != "fatrop")
+            metrics["nlp_fallback"] = float(fell_back)
+            for label, s in (("coarse pass", run.coarse), ("solve", sol)):
+                if s is not None and s.fallback_reason:
+                    notes.append(f"{label}: {s.fallback_reason}; IPOPT's answer")
+                    timings[f"fatrop_attempt_{label.split()[0]}"] = s.attempt_timings_s.get("wall_s", 0.0)
+                    metrics[f"fatrop_attempt_iterations_{label.split()[0]}"] = float(s.attempt_timings_s.get("iterations", 0))
+            if "linear_algebra" in sol.timings_s:
+                timings["linear_algebra"] = sol.timings_s["linear_algebra"]
         if run.coarse is not None:
             metrics["coarse_iterations"] = float(run.coarse.iterations)
             metrics["coarse_lap_time_s"] = run.coarse.lap_time_s
@@ -62,11 +74,13 @@ class MintimeSolver:
         timings["total"] = time.perf_counter() - t0
         iterations = sol.iterations
         metrics["total_iterations"] = float(sol.iterations + (run.coarse.iterations if run.coarse else 0))
+        fallback = f"nlp_solver=fatrop fell back to IPOPT ({'; '.join(notes)})" if notes else ""
         if ok:
             return SolverResult(raceline=run.line, status="ok", solver_status=sol.return_status,
                                 iterations=iterations, timings_s=timings, metrics=metrics,
-                                history=sol.history)
+                                history=sol.history, message=fallback)
         message = failure_message(sol.return_status, tr.grid.track, vehicle, cfg, sol.iterations)
+        message = f"{message}; {fallback}" if fallback else message
         return SolverResult(raceline=None, status="failed", message=message,
                             solver_status=sol.return_status, iterations=iterations,
                             timings_s=timings, metrics=metrics, history=sol.history)
