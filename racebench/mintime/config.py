@@ -39,7 +39,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("step_m", float, None, "collocation interval along the reference line [m] (default 3.0 for full-size cars, 0.15 below 1 m wheelbase)", low=0, low_open=True),
     Option("seed", str, "geometry", "how the seed line becomes IPOPT's initial point: geometry (n, ξ only) or full (all states and controls)", choices=SEEDS),
     Option("max_iter", int, 3000, "IPOPT iteration cap (hitting it fails the run with status Maximum_Iterations_Exceeded)", low=1),
-    Option("max_time_s", float, math.inf, "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded; inf = none)", low=0, low_open=True, allow_inf=True),
+    Option("max_time_s", float, math.inf, "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded; inf = none); with nlp_solver=fatrop also the cap of the fatrop attempt (then IPOPT)", low=0, low_open=True, allow_inf=True),
     Option("coarse_step_m", float, 0.0, "solve first on this coarser step and warm-start the real grid from it (0 = off)", low=0),
     Option("path_points", str, "all", "where power, friction circle and load transfer are enforced: end (of each interval, as the reference) or all (also at every collocation point)", choices=("end", "all")),
     Option("build", str, "mapped", "how derivatives are built: mapped (per-interval SX derivatives mapped), sx (expand the whole NLP), mx", choices=BUILDS),
@@ -99,7 +99,7 @@ class MintimeConfig:
     def fatrop_options(self, start: dict | None = None) -> dict:
         """fatrop's options: iteration cap, tolerance, barrier start (``start``: IPOPT's start
         options of this solve, their fatrop namesakes taken), then ``fatrop.*``. fatrop has no
-        wall-time cap (``max_time_s`` applies to IPOPT only). ``acceptable_iter`` is set out of
+        wall-time cap of its own (``max_time_s`` stops its process, :mod:`racebench.mintime.stages`). ``acceptable_iter`` is set out of
         reach so that fatrop's success always means the tolerance was met."""
         opts = {"max_iter": self.max_iter, "tol": self.tol, "mu_init": self.mu_init,
                 "acceptable_iter": 10 ** 9, "print_level": 5}

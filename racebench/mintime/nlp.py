@@ -471,7 +471,8 @@ class Transcription:
     def _solve_fatrop(self, w0: np.ndarray, ipopt: dict | None) -> NlpSolution:
         """fatrop on the stage-ordered NLP; IPOPT's start options of this solve (``ipopt``)
         become their fatrop namesakes."""
-        res = self.stages.solve(np.clip(w0, self.lbx, self.ubx), self.cfg.fatrop_options(ipopt), self.cfg.fatrop_stall_s)
+        res = self.stages.solve(np.clip(w0, self.lbx, self.ubx), self.cfg.fatrop_options(ipopt),
+                                self.cfg.fatrop_stall_s, self.cfg.max_time_s)
         w = res["w"]
         x, u, xc = self.unpack(w)
         return NlpSolution(

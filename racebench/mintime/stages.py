@@ -206,12 +206,13 @@ class StageLayout:
         return self._solvers[key]
 
     # ------------------------------------------------------------------ solve
-    def solve(self, w0_tr: np.ndarray, fatrop: dict, stall_s: float = 60.0) -> dict:
+    def solve(self, w0_tr: np.ndarray, fatrop: dict, stall_s: float = 60.0, max_s: float = float("inf")) -> dict:
         """fatrop from the transcription vector ``w0_tr`` (clipped to the bounds) with options
         ``fatrop``. Returns the transcription's answer vector ``w``, the status, iterations,
         history and timings; raises :class:`StructuredFailure` with the reason when fatrop
         raises, stops without success, prints no iteration for ``stall_s`` seconds (fatrop has
-        been seen to loop inside one iteration; it runs in a child process that is then killed)
+        been seen to loop inside one iteration; it runs in a child process that is then killed),
+        runs longer than ``max_s`` seconds (fatrop has no wall-time cap of its own)
         or returns a point that violates the rows."""
         w0 = np.clip(self.to_stages(w0_tr), self.lbx, self.ubx)
         t0 = time.perf_counter()
@@ -220,7 +221,7 @@ class StageLayout:
         except RuntimeError as exc:
             raise StructuredFailure(f"fatrop refused the problem: {_last_line(exc)}") from None
         args = dict(x0=w0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
-        res, printed = run_watched(solver, args, stall_s)
+        res, printed = run_watched(solver, args, stall_s, max_s)
         wall = time.perf_counter() - t0
         history = parse_history(printed)
         if "error" in res:
@@ -254,9 +255,9 @@ def _last_line(exc: BaseException) -> str:
     return text.splitlines()[-1] if text else type(exc).__name__
 
 
-def run_watched(solver, args: dict, stall_s: float) -> tuple[dict, str]:
+def run_watched(solver, args: dict, stall_s: float, max_s: float = float("inf")) -> tuple[dict, str]:
     """``solver(**args)`` in a forked child process whose printed output is watched: killed when
-    no new iteration line came for ``stall_s`` seconds. Returns ({"x", "f", "stats"} or
+    no new line came for ``stall_s`` seconds or after ``max_s`` seconds in all. Returns ({"x", "f", "stats"} or
     {"error"}, the printed text). The child shares the parent's memory (fork), so nothing is
     rebuilt; its answer comes back pickled through a pipe."""
     import os
@@ -289,7 +290,7 @@ def run_watched(solver, args: dict, stall_s: float) -> tuple[dict, str]:
     os.close(res_w)
     printed, result = bytearray(), bytearray()
     open_fds = {out_r, res_r}
-    last_progress = time.monotonic()
+    started = last_progress = time.monotonic()
     seen = 0
     try:
         while open_fds:
@@ -306,15 +307,18 @@ def run_watched(solver, args: dict, stall_s: float) -> tuple[dict, str]:
                         seen, last_progress = count, time.monotonic()
                 else:
                     result += chunk
-            if open_fds and time.monotonic() - last_progress > stall_s:
+            now = time.monotonic()
+            if open_fds and (now - last_progress > stall_s or now - started > max_s):
                 os.kill(pid, signal.SIGKILL)
                 for fd in open_fds:
                     os.close(fd)
                 open_fds.clear()
                 os.waitpid(pid, 0)
-                n_it = len(parse_history(printed.decode(errors="replace")))
-                return ({"error": f"fatrop printed nothing for {stall_s:g} s (after {max(n_it - 1, 0)} "
-                                  "iterations) and was stopped"}, printed.decode(errors="replace"))
+                text = printed.decode(errors="replace")
+                n_it = max(len(parse_history(text)) - 1, 0)
+                why = (f"fatrop printed nothing for {stall_s:g} s" if now - last_progress > stall_s
+                       else f"fatrop had not finished after max_time_s = {max_s:g} s")
+                return {"error": f"{why} (after {n_it} iterations) and was stopped"}, text
     except BaseException:  # Ctrl-C: the child goes too
         os.kill(pid, signal.SIGKILL)
         os.waitpid(pid, 0)

@@ -150,6 +150,7 @@ def test_an_option_of_one_solver_leaves_the_other_solvers_keys_alone():
 def test_options_are_listed():
     out = bench("options", "mintime").output
     assert "max_iter" in out and "ipopt.*" in out and "IPOPT iteration cap" in out
+    assert "nlp_solver" in out and "ipopt | fatrop" in out and "fatrop.*" in out
     assert "smooth_m2" in bench("list", "initializers", "--options").output
     assert "cl takes no options" in bench("options", "cl").output
 

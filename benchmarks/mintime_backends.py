@@ -1,0 +1,160 @@
+"""IPOPT against fatrop (``-o mintime.nlp_solver=...``) on one track, and their growth with N.
+
+    python benchmarks/mintime_backends.py                       # Spielberg, 3 m, tum-racecar
+    python benchmarks/mintime_backends.py --steps 12 6 3 1.5    # growth table per backend
+    python benchmarks/mintime_backends.py --backends fatrop --steps 6 --stall 60
+    python benchmarks/mintime_backends.py --from-optimum --steps 12 6 3 1.5
+
+Every case runs in its own Python process (so its peak memory, ``ru_maxrss`` of the process and
+of the fatrop child it forks, is that case's alone): track import → solve → CSV export, the
+centerline seed, ``--seed geometry``. A fatrop run that fails falls back to IPOPT inside the
+run; the table's ``answer by`` column says whose answer it is, ``fallback`` why. Prints a
+markdown table (docs/mintime.md) with the load average beside every row.
+
+``--from-optimum`` measures the linear algebra where fatrop does converge: IPOPT solves from the
+centerline first, then IPOPT and fatrop each start again from that optimum (small barrier
+start, μ = bound push = 1e-6) in the same process; the rows give their iterations, time per
+iteration and lap against the first solve.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+MAX_S = 600.0
+"""Wall cap of each solve attempt (IPOPT's max_time_s, and the fatrop attempt's)."""
+
+
+def one_case(track: str, vehicle: str, backend: str, step_m: float, stall_s: float) -> dict:
+    """One whole run in this process; the row of the table."""
+    sys.path.insert(0, str(HERE))
+    import numpy as np
+    from mintime_common import TumTracks, VEHICLES, load_vehicle, MintimeSolver, Raceline, resolve, write_trajectory_csv
+
+    load0 = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    trk = TumTracks().load(track, 2.0)
+    veh = load_vehicle(VEHICLES / f"{vehicle}.toml")
+    solver = MintimeSolver()
+    opts = {"step_m": f"{step_m:g}", "nlp_solver": backend, "verify": "false", "fatrop_stall_s": f"{stall_s:g}",
+            "max_time_s": f"{MAX_S:g}"}
+    result = solver.solve(Raceline(trk, np.zeros(trk.n_points)), veh, resolve(solver, opts))
+    if result.raceline is not None:
+        write_trajectory_csv(result.raceline, Path(os.environ.get("TMPDIR", "/tmp")) / f"backends_{backend}_{step_m:g}.csv")
+    wall = time.perf_counter() - t0
+    t, m = result.timings_s, result.metrics
+    rss_kb = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+    its = result.iterations or 0
+    return {
+        "backend": backend, "step_m": step_m, "intervals": int(m.get("intervals", 0)), "status": result.solver_status,
+        "answer_by": "fatrop" if m.get("nlp_solver_fatrop") else "ipopt", "fallback": result.message,
+        "iterations": its, "solve_s": t.get("ipopt", float("nan")), "per_iteration_ms": 1e3 * t.get("ipopt", float("nan")) / max(its, 1),
+        "evals_s": t.get("function_evals", float("nan")), "linear_algebra_s": t.get("linear_algebra", float("nan")),
+        "attempt_s": t.get("fatrop_attempt_solve", 0.0), "wall_s": wall,
+        "lap_time_s": result.raceline.lap_time_s if result.raceline is not None else float("nan"),
+        "peak_rss_mb": rss_kb / 1024.0, "load": 0.5 * (load0 + os.getloadavg()[0]),
+    }
+
+
+def from_optimum_case(track: str, vehicle: str, step_m: float, stall_s: float) -> list[dict]:
+    """IPOPT from the centerline, then IPOPT and fatrop from its optimum (one process)."""
+    sys.path.insert(0, str(HERE))
+    import numpy as np
+    from mintime_common import TumTracks, VEHICLES, load_vehicle, Raceline
+    from racebench.mintime.config import parse_options
+    from racebench.mintime.nlp import Transcription
+    from racebench.mintime.solve import initial_point, solver_track
+
+    load0 = os.getloadavg()[0]
+    veh = load_vehicle(VEHICLES / f"{vehicle}.toml")
+    trk = solver_track(TumTracks().load(track, 2.0), step_m)
+    cfg = parse_options({"step_m": f"{step_m:g}", "nlp_solver": "fatrop", "fatrop_stall_s": f"{stall_s:g}",
+                         "max_time_s": f"{MAX_S:g}"}, veh)
+    tr = Transcription(trk, veh, cfg)
+    init = initial_point(tr, Raceline(trk, np.zeros(trk.n_points)), cfg)
+    first = tr.solve_ipopt(tr.pack(init.x, init.u, init.xc, init.gamma_c))
+    warm = {"mu_init": 1e-6, "bound_push": 1e-6, "bound_frac": 1e-6}
+    rows = []
+    for backend in ("ipopt", "fatrop"):
+        sol = tr.solve_ipopt(first.w, ipopt=warm) if backend == "ipopt" else tr.solve(first.w, ipopt=warm)
+        t = sol.timings_s
+        rows.append({
+            "backend": backend, "step_m": step_m, "intervals": tr.grid.n, "answer_by": sol.nlp_solver,
+            "fallback": sol.fallback_reason, "iterations": sol.iterations, "solve_s": t["ipopt"],
+            "per_iteration_ms": 1e3 * t["ipopt"] / max(sol.iterations, 1), "evals_s": t["function_evals"],
+            "linear_algebra_s": t.get("linear_algebra", float("nan")),
+            "attempt_s": sol.attempt_timings_s.get("wall_s", 0.0), "wall_s": t["ipopt"],
+            "lap_time_s": sol.lap_time_s, "lap_vs_first": sol.lap_time_s / first.lap_time_s - 1.0,
+            "peak_rss_mb": float("nan"), "load": 0.5 * (load0 + os.getloadavg()[0]), "status": sol.return_status,
+            "first_iterations": first.iterations, "first_per_iteration_ms": 1e3 * first.timings_s["ipopt"] / max(first.iterations, 1),
+        })
+    return rows
+
+
+def markdown_optimum(rows: list[dict]) -> str:
+    head = ("| step m | intervals | IPOPT from cl: iterations | ms / iteration | backend from the optimum | answer by "
+            "| iterations | ms / iteration | of which evals s | linear algebra s | lap vs first solve | load avg | status |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    body = [f"| {r['step_m']:g} | {r['intervals']} | {r['first_iterations']} | {r['first_per_iteration_ms']:.0f} | "
+            f"{r['backend']} | {r['answer_by']} | {r['iterations']} | {r['per_iteration_ms']:.0f} | {r['evals_s']:.1f} | "
+            f"{r['linear_algebra_s']:.1f} | {100 * r['lap_vs_first']:+.5f} % | {r['load']:.1f} | {r['status']} |" for r in rows]
+    notes = [f"- {r['backend']} {r['step_m']:g} m: {r['fallback']}" for r in rows if r["fallback"]]
+    return "\n".join([head, *body, *([""] + notes if notes else [])])
+
+
+def markdown(rows: list[dict]) -> str:
+    head = ("| backend | step m | intervals | answer by | iterations | solve s | ms / iteration | of which evals s "
+            "| linear algebra s | failed attempt s | whole run s | lap time s | peak memory MB | load avg | status |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    body = [f"| {r['backend']} | {r['step_m']:g} | {r['intervals']} | {r['answer_by']} | {r['iterations']} | "
+            f"{r['solve_s']:.1f} | {r['per_iteration_ms']:.0f} | {r['evals_s']:.1f} | {r['linear_algebra_s']:.1f} | "
+            f"{r['attempt_s']:.1f} | {r['wall_s']:.1f} | {r['lap_time_s']:.6f} | {r['peak_rss_mb']:.0f} | "
+            f"{r['load']:.1f} | {r['status']} |" for r in rows]
+    notes = [f"- {r['backend']} {r['step_m']:g} m: {r['fallback']}" for r in rows if r["fallback"]]
+    return "\n".join([head, *body, *([""] + notes if notes else [])])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--track", default="Spielberg")
+    ap.add_argument("--vehicle", default="tum-racecar")
+    ap.add_argument("--steps", type=float, nargs="+", default=[3.0])
+    ap.add_argument("--backends", nargs="+", default=["ipopt", "fatrop"])
+    ap.add_argument("--stall", type=float, default=30.0, help="fatrop_stall_s of the fatrop runs")
+    ap.add_argument("--out", type=Path, default=None, help="also write the rows as JSON here")
+    ap.add_argument("--from-optimum", action="store_true", help="IPOPT and fatrop restarted from IPOPT's optimum")
+    ap.add_argument("--case", nargs=2, metavar=("BACKEND", "STEP"), help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.case:
+        if args.case[0] == "optimum":
+            print(json.dumps(from_optimum_case(args.track, args.vehicle, float(args.case[1]), args.stall)))
+        else:
+            print(json.dumps(one_case(args.track, args.vehicle, args.case[0], float(args.case[1]), args.stall)))
+        return
+    rows = []
+    for step in args.steps:
+        for backend in (["optimum"] if args.from_optimum else args.backends):
+            cmd = [sys.executable, __file__, "--track", args.track, "--vehicle", args.vehicle,
+                   "--stall", str(args.stall), "--case", backend, str(step)]
+            out = subprocess.run(cmd, capture_output=True, text=True)
+            if out.returncode != 0:
+                print(f"{backend} {step:g} m failed: {out.stderr.strip().splitlines()[-1:]}", file=sys.stderr)
+                continue
+            got = json.loads(out.stdout.strip().splitlines()[-1])
+            rows += got if isinstance(got, list) else [got]
+            print(f"done: {backend} {step:g} m", file=sys.stderr, flush=True)
+    print(markdown_optimum(rows) if args.from_optimum else markdown(rows))
+    if args.out:
+        args.out.write_text(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()
