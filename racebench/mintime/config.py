@@ -36,7 +36,7 @@ def _check_fatrop(name: str, value, where: str):
 
 
 OPTIONS: tuple[Option, ...] = (
-    Option("step_m", float, None, "collocation interval along the reference line [m] (default 3.0 for full-size cars, 0.15 below 1 m wheelbase)", low=0, low_open=True),
+    Option("step_m", float, None, "collocation interval along the reference line [m] (default 3.0 for full-size cars, 0.3 below 1 m wheelbase)", low=0, low_open=True),
     Option("seed", str, "geometry", "how the seed line becomes IPOPT's initial point: geometry (n, ξ only) or full (all states and controls)", choices=SEEDS),
     Option("max_iter", int, 3000, "IPOPT iteration cap (hitting it fails the run with status Maximum_Iterations_Exceeded)", low=1),
     Option("max_time_s", float, math.inf, "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded; inf = none); with nlp_solver=fatrop also the cap of the fatrop attempt (then IPOPT)", low=0, low_open=True, allow_inf=True),
@@ -133,8 +133,11 @@ class MintimeConfig:
 
 
 def default_step_m(vehicle: Vehicle) -> float:
-    """3 m for full-size cars, 0.15 m for small-scale ones (wheelbase below 1 m)."""
-    return 3.0 if vehicle.wheelbase_m >= 1.0 else 0.15
+    """3 m for full-size cars, 0.3 m for small-scale ones (wheelbase below 1 m): about one
+    wheelbase in both cases. At 0.15 m (half the roboracer's wheelbase) the path constraints at
+    the collocation points (``path_points=all``) make IPOPT end in Restoration_Failed on
+    builtin:roboracer-l (docs/mintime.md, Limitations)."""
+    return 3.0 if vehicle.wheelbase_m >= 1.0 else 0.3
 
 
 def parse_options(options: dict[str, str] | None, vehicle: Vehicle) -> MintimeConfig:

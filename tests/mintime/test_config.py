@@ -10,7 +10,7 @@ from racebench.mintime.config import parse_options
 
 def test_defaults_depend_on_vehicle_size(tum_racecar, roboracer):
     assert parse_options({}, tum_racecar).step_m == 3.0
-    assert parse_options({}, roboracer).step_m == 0.15
+    assert parse_options({}, roboracer).step_m == 0.3
     cfg = parse_options({}, tum_racecar)
     assert cfg.seed == "geometry" and cfg.max_time_s == math.inf and cfg.path_points == "all"
     assert parse_options({}, roboracer).v_guess_mps == 5.0

@@ -172,8 +172,10 @@ def test_f1_and_roboracer_run(tum_track, tum_racecar, f1, roboracer, norisring_c
     assert fast.status == "ok"
     assert fast.raceline.lap_time_s < 0.8 * racecar.raceline.lap_time_s  # 1.6 μ, downforce, 740 kW
     small = BuiltinTracks().load("roboracer-l", 0.1)
-    result = SOLVER.solve(centerline(small), roboracer, resolve(SOLVER, {"step_m": "0.3"}))
+    # the small cars' default step (0.3 m; at 0.15 m IPOPT ended in Restoration_Failed here)
+    result = SOLVER.solve(centerline(small), roboracer, resolve(SOLVER, {}))
     assert result.status == "ok", result.message
+    assert result.metrics["step_m"] == pytest.approx(0.3, rel=0.01) and result.metrics["verify_kamm_max"] < 1.02
     v = result.raceline.v_mps
     assert np.all(v <= roboracer.v_max_mps + 1e-6) and result.raceline.lap_time_s == pytest.approx(
         result.metrics["line_lap_time_s"], rel=3e-3)
