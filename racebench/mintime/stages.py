@@ -101,23 +101,22 @@ class StageLayout:
         """(len(k), width) columns of stage k's entries start..start+width (stage 0: states 0..NS0)."""
         return self.offsets[k][:, None] + start + np.arange(width)[None, :]
 
+    def _control_cols(self) -> np.ndarray:
+        """(N, nu) columns of the controls u_k, k = 0..N−1 (after NS0 states at stage 0, NS later)."""
+        k = np.arange(self.n)
+        return self.offsets[k][:, None] + np.where(k == 0, NS0, NS)[:, None] + np.arange(self.nu)[None, :]
+
     def local_index(self) -> np.ndarray:
         """(N, NS + nu + NS) global columns of z_k = [x_k, u_k, x_{k+1}]; stage 0's X0/P0 slots
         are X_0/P_0 themselves (so its dynamics start the constants from them)."""
         k = np.arange(self.n)
         x_k = self._stage_cols(k, 0, NS)
         x_k[0, NS0:] = np.arange(NS0)  # X0_0 ≡ X_0, P0_0 ≡ P_0
-        u_start = np.where(k == 0, NS0, NS)
-        u_k = self.offsets[k][:, None] + u_start[:, None] + np.arange(self.nu)[None, :]
-        return np.hstack([x_k, u_k, self._stage_cols(k + 1, 0, NS)])
+        return np.hstack([x_k, self._control_cols(), self._stage_cols(k + 1, 0, NS)])
 
     def _tr_columns(self) -> np.ndarray:
         """(N, BLOCK) stage-layout column of every transcription variable [X_k, U_k, X_kc, γ_kc]."""
-        k = np.arange(self.n)
-        u_start = np.where(k == 0, NS0, NS)
-        x_cols = self._stage_cols(k, 0, NX)
-        rest = self.offsets[k][:, None] + u_start[:, None] + np.arange(self.nu)[None, :]
-        return np.hstack([x_cols, rest])
+        return np.hstack([self._stage_cols(np.arange(self.n), 0, NX), self._control_cols()])
 
     def to_stages(self, w_tr: np.ndarray) -> np.ndarray:
         """A transcription vector in stage order, the carried constants and X_N filled in."""
