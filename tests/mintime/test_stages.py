@@ -65,6 +65,7 @@ def hairpin_runs(f1):
     return track, ipopt, forced
 
 
+@pytest.mark.slow
 def test_fatrop_from_ipopts_optimum_stays_at_its_lap(hairpin_runs, f1):
     """The stage-ordered NLP has IPOPT's optimum: fatrop started there converges to the same lap
     (within 0.01 %). Not in few iterations: fatrop wanders from there for 200+ iterations at 40 m
@@ -88,6 +89,7 @@ def _seed_arrays(tr):
     return init.x, init.u, init.xc, init.gamma_c
 
 
+@pytest.mark.slow
 def test_a_failing_fatrop_falls_back_to_ipopt_with_its_reason(hairpin_runs):
     _track, ipopt, forced = hairpin_runs
     assert ipopt.status == forced.status == "ok"
