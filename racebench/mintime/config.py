@@ -19,6 +19,7 @@ SEEDS = ("geometry", "full")
 SCALINGS = ("vehicle", "tum", "none")
 BUILDS = ("mapped", "sx", "mx")
 COMPILES = ("auto", "on", "off")
+NLP_SOLVERS = ("ipopt", "fatrop")
 
 def _check_ipopt(name: str, value, where: str):
     """An ``ipopt.<name>`` value checked by IPOPT's own option list (CasADi imported only then)."""
@@ -27,11 +28,18 @@ def _check_ipopt(name: str, value, where: str):
     return check_ipopt_option(name, value, where)
 
 
+def _check_fatrop(name: str, value, where: str):
+    """A ``fatrop.<name>`` value whose name fatrop knows (tried on a toy problem; CasADi imported only then)."""
+    from racebench.mintime.stages import check_fatrop_option
+
+    return check_fatrop_option(name, value, where)
+
+
 OPTIONS: tuple[Option, ...] = (
-    Option("step_m", float, None, "collocation interval along the reference line [m] (default 3.0 for full-size cars, 0.15 below 1 m wheelbase)", low=0, low_open=True),
+    Option("step_m", float, None, "collocation interval along the reference line [m] (default 3.0 for full-size cars, 0.3 below 1 m wheelbase)", low=0, low_open=True),
     Option("seed", str, "geometry", "how the seed line becomes IPOPT's initial point: geometry (n, ξ only) or full (all states and controls)", choices=SEEDS),
     Option("max_iter", int, 3000, "IPOPT iteration cap (hitting it fails the run with status Maximum_Iterations_Exceeded)", low=1),
-    Option("max_time_s", float, math.inf, "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded; inf = none)", low=0, low_open=True, allow_inf=True),
+    Option("max_time_s", float, math.inf, "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded; inf = none); with nlp_solver=fatrop also the cap of the fatrop attempt (then IPOPT)", low=0, low_open=True, allow_inf=True),
     Option("coarse_step_m", float, 0.0, "solve first on this coarser step and warm-start the real grid from it (0 = off)", low=0),
     Option("path_points", str, "all", "where power, friction circle and load transfer are enforced: end (of each interval, as the reference) or all (also at every collocation point)", choices=("end", "all")),
     Option("build", str, "mapped", "how derivatives are built: mapped (per-interval SX derivatives mapped), sx (expand the whole NLP), mx", choices=BUILDS),
@@ -49,6 +57,9 @@ OPTIONS: tuple[Option, ...] = (
     Option("verify", bool, True, "re-evaluate the solution's constraints on a 10× finer grid and record the violations"),
     Option("progress", int, 0, "show IPOPT's iterations as they run (0 = off): on a terminal in place on the progress line, else a line every N iterations; display only, the run key and results do not change", low=0, display=True),
     Option("ipopt.*", str, None, "any IPOPT option, passed through (numbers converted; name and value checked against IPOPT's own option list before the first run)", check=_check_ipopt),
+    Option("nlp_solver", str, "ipopt", "the NLP solver: ipopt (MUMPS on the whole sparse KKT system) or fatrop (the same NLP in stage order, Riccati recursion; falls back to IPOPT with the reason in the row when it fails)", choices=NLP_SOLVERS),
+    Option("fatrop_stall_s", float, 30.0, "nlp_solver=fatrop: stop fatrop (and fall back to IPOPT) when it prints no new line for this long [s] (it has been seen to loop inside one iteration)", low=0, low_open=True),
+    Option("fatrop.*", str, None, "any fatrop option (nlp_solver=fatrop), passed through (numbers converted; the name checked with fatrop before the first run)", check=_check_fatrop),
 )
 """The solver's options (``-o mintime.<key>=<value>``), checked by the harness before any run."""
 
@@ -81,6 +92,21 @@ class MintimeConfig:
     progress: int = 0
     """Show IPOPT's iterations: a line every N in a log (display only)."""
     ipopt: dict = field(default_factory=dict)
+    nlp_solver: str = "ipopt"
+    fatrop_stall_s: float = 30.0
+    fatrop: dict = field(default_factory=dict)
+
+    def fatrop_options(self, start: dict | None = None) -> dict:
+        """fatrop's options: iteration cap, tolerance, barrier start (``start``: IPOPT's start
+        options of this solve, their fatrop namesakes taken), then ``fatrop.*``. fatrop has no
+        wall-time cap of its own (``max_time_s`` stops its process, :mod:`racebench.mintime.stages`). ``acceptable_iter`` is set out of
+        reach so that fatrop's success always means the tolerance was met."""
+        opts = {"max_iter": self.max_iter, "tol": self.tol, "mu_init": self.mu_init,
+                "acceptable_iter": 10 ** 9, "print_level": 5}
+        start = {**self.ipopt, **(start or {})}
+        opts.update({k: v for k, v in start.items() if k in ("mu_init", "bound_push", "bound_frac")})
+        opts.update(self.fatrop)
+        return opts
 
     def ipopt_options(self) -> dict:
         opts = {
@@ -107,8 +133,11 @@ class MintimeConfig:
 
 
 def default_step_m(vehicle: Vehicle) -> float:
-    """3 m for full-size cars, 0.15 m for small-scale ones (wheelbase below 1 m)."""
-    return 3.0 if vehicle.wheelbase_m >= 1.0 else 0.15
+    """3 m for full-size cars, 0.3 m for small-scale ones (wheelbase below 1 m): about one
+    wheelbase in both cases. At 0.15 m (half the roboracer's wheelbase) the path constraints at
+    the collocation points (``path_points=all``) make IPOPT end in Restoration_Failed on
+    builtin:roboracer-l (docs/mintime.md, Limitations)."""
+    return 3.0 if vehicle.wheelbase_m >= 1.0 else 0.3
 
 
 def parse_options(options: dict[str, str] | None, vehicle: Vehicle) -> MintimeConfig:
