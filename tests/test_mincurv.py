@@ -211,8 +211,9 @@ def test_same_call_gives_bit_identical_results_whatever_ran_before():
 
 def test_backends_agree():
     b = ellipse(a_m=50.0, b_m=36.0, half_width_m=5.0)
-    # the same QPs, all bounds in each (the cvxpy backend does not screen them)
-    direct = mc.min_curvature(b, width_m=2.0, screen_m=0.0)
+    # the same QPs, all bounds in each and all to 1e-8 (the cvxpy backend neither screens nor
+    # solves early QPs loosely)
+    direct = mc.min_curvature(b, width_m=2.0, screen_m=0.0, early_tol=0.0)
     via_cvxpy = mc.min_curvature(b, width_m=2.0, backend="cvxpy")
     assert via_cvxpy.iterations == direct.iterations
     assert np.allclose(via_cvxpy.d_m, direct.d_m, atol=1e-5)
@@ -339,3 +340,25 @@ def test_a_screened_qp_whose_answer_crosses_a_dropped_bound_is_solved_again():
     assert screened.solves >= 2 and all_bounds.solves == 1
     assert np.max(np.abs(alpha_s - alpha)) < 1e-3
     assert np.all((alpha_s <= qd.ub + 1e-8) & (alpha_s >= qd.lb - 1e-8))
+
+
+def test_inexact_early_qps_reach_the_optimum_of_exact_qps():
+    # early_tol: QPs while the line moves by more than early_step_m are solved to 1e-4, the later
+    # ones to Clarabel's 1e-8; the IQP ends on an exact QP, at the optimum of all-exact QPs
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+
+    track = BuiltinTracks().load("chicane", 2.0)
+    exact = mc.min_curvature(track, 2.0, early_tol=0.0)
+    fast = mc.min_curvature(track, 2.0)  # the default, early_tol = 1e-4
+    tols = [h["qp_tol"] for h in fast.history[1:]]
+    assert tols[0] == mc.DEFAULT_EARLY_TOL and tols[-1] == 0.0  # loose first, exact last
+    assert all(h["qp_tol"] == 0.0 for h in exact.history)
+    assert fast.converged
+    assert sum(h["qp_iterations"] for h in fast.history) < sum(h["qp_iterations"] for h in exact.history)
+    assert fast.objective == pytest.approx(exact.objective, rel=1e-6)
+    assert np.max(np.abs(fast.d_m - exact.d_m)) < 0.01
+    one = mc.min_curvature(track, 2.0, max_iterations=1)  # the only QP allowed is exact
+    assert one.history[1]["qp_tol"] == 0.0
+    for bad in ({"early_tol": -1e-4}, {"early_step_m": float("nan")}):
+        with pytest.raises(InputError, match=next(iter(bad))):
+            mc.min_curvature(track, 2.0, **bad)

@@ -33,14 +33,16 @@ The IQP re-linearizes at the new line until the largest change of the line's cur
 two iterations falls below a tolerance. After every QP it measures the new line's true cost and
 halves the step until that does not rise, so the cost never increases. The QPs after the first
 get only the bounds near the line (``screen_m``) and are solved again if the answer crosses a
-dropped one, so each answer is that of the QP with all bounds. No solver state is kept
+dropped one, so each answer is that of the QP with all bounds. While the line still moves by
+metres the QPs are solved loosely (``early_tol``: it is re-linearized anyway); the later ones,
+which decide where the IQP stops, to Clarabel's full tolerance. No solver state is kept
 between QPs or calls: the same inputs give bit-identical results whatever ran before. A cvxpy
 formulation of the same QP (parameters, DPP: compiled once per N) is ``backend="cvxpy"``.
 """
 
 from racebench.mincurv.defaults import (
-    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_SCREEN_M,
-    DEFAULT_TOL_RADPM, DEFAULT_WEIGHTED,
+    BACKENDS, DEFAULT_EARLY_STEP_M, DEFAULT_EARLY_TOL, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO,
+    DEFAULT_QP_MAX_ITER, DEFAULT_SCREEN_M, DEFAULT_TOL_RADPM, DEFAULT_WEIGHTED,
 )
 from racebench.mincurv.options import OPTIONS, MinCurvOptions
 
@@ -64,7 +66,7 @@ def __getattr__(name: str):
 
 
 __all__ = [
-    "BACKENDS", "DEFAULT_MAX_ITERATIONS", "DEFAULT_MIN_SPACING_RATIO", "DEFAULT_QP_MAX_ITER", "DEFAULT_SCREEN_M",
+    "BACKENDS", "DEFAULT_EARLY_STEP_M", "DEFAULT_EARLY_TOL", "DEFAULT_MAX_ITERATIONS", "DEFAULT_MIN_SPACING_RATIO", "DEFAULT_QP_MAX_ITER", "DEFAULT_SCREEN_M",
     "DEFAULT_TOL_RADPM",
     "DEFAULT_WEIGHTED", "Linearization", "MinCurvOptions", "MinCurvResult", "OPTIONS", "QpFailure", "closed_spline",
     "curvature_cost", "curvature_jacobian", "frame_bounds", "line_cost", "line_curvature", "linearize",

@@ -18,5 +18,11 @@ line bends tighter than the half-width (Norisring: see docs/mincurv.md)."""
 DEFAULT_SCREEN_M = 0.5
 """QPs after the first get only the bounds within this distance, plus the last step, of the
 current line; the answer is checked against the rest (docs/mincurv.md)."""
+DEFAULT_EARLY_TOL = 1e-4
+"""Clarabel's gap and feasibility tolerance for the IQP's early QPs (its own is 1e-8): the line is
+re-linearized after them anyway, so they need not be exact (docs/mincurv.md)."""
+DEFAULT_EARLY_STEP_M = 1.0
+"""QPs after a step that moved the line by more than this are early (inexact); the first one after
+a smaller step, and all later ones, are solved to 1e-8."""
 _OK_STATUSES = {"Solved", "AlmostSolved"}
 _CVXPY_STATUS = {"optimal": "Solved", "optimal_inaccurate": "AlmostSolved"}

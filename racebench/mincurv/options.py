@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING
 from racebench.limits import MAX_HALF_WIDTH_M
 from racebench.options import Option
 from racebench.mincurv.defaults import (
-    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_SCREEN_M,
-    DEFAULT_TOL_RADPM, DEFAULT_WEIGHTED,
+    BACKENDS, DEFAULT_EARLY_STEP_M, DEFAULT_EARLY_TOL, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO,
+    DEFAULT_QP_MAX_ITER, DEFAULT_SCREEN_M, DEFAULT_TOL_RADPM, DEFAULT_WEIGHTED,
 )
 
 if TYPE_CHECKING:  # the solver (scipy, Clarabel) is imported by solve(), not with the options
@@ -29,6 +29,8 @@ OPTIONS: tuple[Option, ...] = (
     Option("qp_max_iter", int, DEFAULT_QP_MAX_ITER, "Clarabel's iteration limit per QP", low=1),
     Option("min_spacing_ratio", float, DEFAULT_MIN_SPACING_RATIO, "the line keeps 1 − d·κ_ref ≥ this (see frame_bounds)", low=0, high=1, high_open=True),
     Option("screen_m", float, DEFAULT_SCREEN_M, "QPs after the first get only the bounds within this + the last step of the line [m], checked against the rest (0: all bounds; same optimum)", low=0, high=2 * MAX_HALF_WIDTH_M),
+    Option("early_tol", float, DEFAULT_EARLY_TOL, "Clarabel's gap/feasibility tolerance for the first QP and those after a step larger than early_step_m (0: every QP at Clarabel's 1e-8, the old path)", low=0, high=1, high_open=True),
+    Option("early_step_m", float, DEFAULT_EARLY_STEP_M, "QPs after a step of the line larger than this [m] are early (early_tol); later ones are solved to 1e-8", low=0, high=2 * MAX_HALF_WIDTH_M),
 )
 """The options of the minimum-curvature line (``-o mincurv.<key>=<value>``)."""
 
@@ -46,6 +48,8 @@ class MinCurvOptions:
     qp_max_iter: int = DEFAULT_QP_MAX_ITER
     min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO
     screen_m: float = DEFAULT_SCREEN_M
+    early_tol: float = DEFAULT_EARLY_TOL
+    early_step_m: float = DEFAULT_EARLY_STEP_M
 
     def solve(self, track: Track, vehicle_width_m: float) -> MinCurvResult:
         from racebench.mincurv.solve import min_curvature
@@ -54,7 +58,8 @@ class MinCurvOptions:
         return min_curvature(track, width, margin_m=self.margin_m, weighted=self.weighted,
                              max_iterations=self.iterations, tol_radpm=self.tol_radpm,
                              backend=self.backend, qp_max_iter=self.qp_max_iter,
-                             min_spacing_ratio=self.min_spacing_ratio, screen_m=self.screen_m)
+                             min_spacing_ratio=self.min_spacing_ratio, screen_m=self.screen_m,
+                             early_tol=self.early_tol, early_step_m=self.early_step_m)
 
     def metrics(self, res: MinCurvResult) -> dict[str, float]:
         """Scalars of a result for a results row."""

@@ -221,7 +221,7 @@ class _ClarabelQP:
         linearization; Clarabel's constructor (equilibration, KKT ordering and symbolic
         factorization); its interior-point iterations."""
 
-    def solve(self, qd: _QpData, screen: tuple[np.ndarray, float] | None = None):
+    def solve(self, qd: _QpData, screen: tuple[np.ndarray, float] | None = None, tol: float | None = None):
         """The QP's solution (α, M^x, M^y), Clarabel's status and its iterations (summed).
 
         ``screen`` = (α_ref, margin_m): give Clarabel only the bounds within margin_m of the line
@@ -250,14 +250,14 @@ class _ClarabelQP:
         p_mat, a_mat = self._p.with_data(p_data), self._a.with_data(a_data)
         self.timings_s["qp_assembly"] += time.perf_counter() - t0
         if screen is None:
-            return self._clarabel(p_mat, q, a_mat, b, self.cones)
+            return self._clarabel(p_mat, q, a_mat, b, self.cones, tol)
         a_ref, margin = screen
         near_u, near_l = a_ref > qd.ub - margin, a_ref < qd.lb + margin
         a_csr, iterations = a_mat.tocsr(), 0
         for _ in range(SCREEN_ROUNDS):
             rows = np.concatenate([np.arange(2 * n), 2 * n + np.flatnonzero(near_u), 3 * n + np.flatnonzero(near_l)])
             cones = [clarabel.ZeroConeT(2 * n), clarabel.NonnegativeConeT(len(rows) - 2 * n)]
-            *sol, status, its = self._clarabel(p_mat, q, a_csr[rows].tocsc(), b[rows], cones)
+            *sol, status, its = self._clarabel(p_mat, q, a_csr[rows].tocsc(), b[rows], cones, tol)
             iterations += its
             alpha = sol[0]
             crossed = (~near_u & (alpha > qd.ub)) | (~near_l & (alpha < qd.lb))
@@ -265,12 +265,12 @@ class _ClarabelQP:
                 return (*sol, status, iterations)
             near_u |= alpha > qd.ub - margin
             near_l |= alpha < qd.lb + margin
-        *sol, status, its = self._clarabel(p_mat, q, a_mat, b, self.cones)
+        *sol, status, its = self._clarabel(p_mat, q, a_mat, b, self.cones, tol)
         return (*sol, status, iterations + its)
 
-    def _clarabel(self, p_mat, q, a_mat, b, cones):
+    def _clarabel(self, p_mat, q, a_mat, b, cones, tol=None):
         t1 = time.perf_counter()
-        solver = clarabel.DefaultSolver(p_mat, q, a_mat, b, cones, _settings(self.qp_max_iter))
+        solver = clarabel.DefaultSolver(p_mat, q, a_mat, b, cones, _settings(self.qp_max_iter, tol))
         t2 = time.perf_counter()
         sol = solver.solve()
         self.solves += 1
@@ -306,11 +306,14 @@ CLARABEL_SETTINGS = {
 }
 
 
-def _settings(max_iter: int) -> clarabel.DefaultSettings:
+def _settings(max_iter: int, tol: float | None = None) -> clarabel.DefaultSettings:
+    """Clarabel's settings; ``tol`` (if given) replaces its gap and feasibility tolerances (1e-8)."""
     settings = clarabel.DefaultSettings()
     settings.max_iter = max_iter
     for key, value in CLARABEL_SETTINGS.items():
         setattr(settings, key, value)
+    if tol is not None:
+        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = tol
     return settings
 
 

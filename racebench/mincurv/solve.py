@@ -11,7 +11,7 @@ from racebench.errors import InputError
 from racebench.track import Track
 from racebench.mincurv.defaults import (
     BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM,
-    DEFAULT_SCREEN_M, DEFAULT_WEIGHTED, _OK_STATUSES,
+    DEFAULT_EARLY_STEP_M, DEFAULT_EARLY_TOL, DEFAULT_SCREEN_M, DEFAULT_WEIGHTED, _OK_STATUSES,
 )
 from racebench.mincurv.geometry import (
     Linearization, _points, _weights, frame_bounds, line_cost, linearize, offset_bounds, simpson_weights,
@@ -70,6 +70,8 @@ def min_curvature(
     min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO,
     linearization: str = "exact",
     screen_m: float = DEFAULT_SCREEN_M,
+    early_tol: float = DEFAULT_EARLY_TOL,
+    early_step_m: float = DEFAULT_EARLY_STEP_M,
 ) -> MinCurvResult:
     """The minimum-curvature line on ``track`` for a vehicle ``width_m`` wide.
 
@@ -88,8 +90,12 @@ def min_curvature(
     :func:`frame_bounds`. ``screen_m`` > 0 (Clarabel backend): the QPs after the first get only
     the bounds within ``screen_m`` + the last step's largest |Δd| of the current line, and the
     answer is checked against all others (re-solved with those it crosses: the same optimum,
-    ~10 % less CPU time; 0: every QP gets all bounds, the path before this option). The same inputs
-    give bit-identical results whatever ran before.
+    ~10 % less CPU time; 0: every QP gets all bounds, the path before this option). ``early_tol``
+    > 0 (Clarabel backend, exact linearization): the first QP, and those after a step that moved the line by more
+    than ``early_step_m``, are solved to this gap and feasibility tolerance instead of Clarabel's
+    1e-8 (~20 % fewer interior-point iterations); all later QPs (and the last one allowed) are
+    solved to 1e-8, and an inexact QP never ends the IQP (0: every QP at 1e-8, the path before this option). The same
+    inputs give bit-identical results whatever ran before.
     """
     if backend not in BACKENDS:
         raise InputError(f"unknown minimum-curvature backend '{backend}' (known: {', '.join(BACKENDS)})")
@@ -102,6 +108,10 @@ def min_curvature(
         raise InputError(f"tol_radpm must be > 0 (got {tol_radpm})")
     if not (np.isfinite(screen_m) and screen_m >= 0):
         raise InputError(f"screen_m must be ≥ 0 m (got {screen_m})")
+    if not (np.isfinite(early_tol) and 0 <= early_tol < 1):
+        raise InputError(f"early_tol must be in [0, 1) (got {early_tol})")
+    if not (np.isfinite(early_step_m) and early_step_m >= 0):
+        raise InputError(f"early_step_m must be ≥ 0 m (got {early_step_m})")
     if int(qp_max_iter) < 1:
         raise InputError(f"qp_max_iter must be ≥ 1 (got {qp_max_iter})")
     t_start = time.perf_counter()
@@ -121,10 +131,12 @@ def min_curvature(
     timings = {"setup": time.perf_counter() - t0, "jacobian": 0.0, "step_control": 0.0, "qp": 0.0}
     history: list[dict[str, float]] = [
         {"iteration": 0, "objective": cost, "dkappa_max_radpm": float("nan"),
-         "lin_error_radpm": float("nan"), "qp_s": 0.0, "qp_iterations": 0, "step": 0.0, "qp_solves": 0}
+         "lin_error_radpm": float("nan"), "qp_s": 0.0, "qp_iterations": 0, "step": 0.0, "qp_solves": 0,
+         "qp_tol": 0.0}
     ]
     converged, status, k, stop, last_step = False, "", 0, "iteration cap", 0.0
     exact = linearization == "exact"
+    tight = False  # once a QP is solved to Clarabel's full tolerance, all later ones are
     for k in range(1, int(max_iterations) + 1):
         t0 = time.perf_counter()
         qd = _qp_data(track, lin, alpha, lb, ub, weighted, exact=exact)
@@ -132,7 +144,13 @@ def min_curvature(
         t0, solves = time.perf_counter(), getattr(qp, "solves", 0)
         # after the first QP: the bounds within screen_m + the last step of the line (Clarabel)
         screen = (alpha, screen_m + last_step) if k > 1 and screen_m > 0 and backend == "clarabel" else None
-        a_qp, mx, my, status, qp_iters = qp.solve(qd) if screen is None else qp.solve(qd, screen)
+        # inexact QPs while the line still moves by metres: it is re-linearized anyway (Clarabel)
+        loose = (early_tol > 0 and backend == "clarabel" and exact and not tight and k < int(max_iterations)
+                 and (k == 1 or last_step > early_step_m))
+        tol = early_tol if loose else None
+        tight = tight or not loose
+        a_qp, mx, my, status, qp_iters = (qp.solve(qd) if backend != "clarabel"
+                                          else qp.solve(qd, screen, tol))
         dt = time.perf_counter() - t0
         timings["qp"] += dt
         if status not in _OK_STATUSES or a_qp is None:
@@ -164,7 +182,13 @@ def min_curvature(
             "dkappa_max_radpm": dkappa_step if accepted else dkappa,
             "lin_error_radpm": lin_error, "qp_s": dt, "qp_iterations": qp_iters,
             "step": step if accepted else 0.0, "qp_solves": getattr(qp, "solves", solves + 1) - solves,
+            "qp_tol": tol or 0.0,
         })
+        if loose and (not accepted or dkappa_step < tol_radpm):
+            tight = True  # an inexact QP neither stops nor ends the IQP: the next QP is exact
+            if accepted:
+                alpha, lin, cost, last_step = a_new, lin_new, cost_new, float(np.max(np.abs(a_new - alpha)))
+            continue
         if not accepted:
             # no step along the QP's direction lowers the cost: the line is (numerically) stationary
             converged = dkappa < tol_radpm or np.max(np.abs(a_qp - alpha)) < 1e-6

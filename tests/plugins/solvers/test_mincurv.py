@@ -60,7 +60,8 @@ def test_options_change_the_limits_and_backends_agree(registry, f1):
     wide = solver.solve(seed, f1, resolve(solver, {"width_m": "6", "margin_m": "0.5"})).raceline
     assert np.max(np.abs(wide.d_m)) <= 6.0 - 3.0 - 0.5 + 1e-9
     assert np.max(np.abs(wide.d_m)) > 2.4  # it still uses the (smaller) room
-    a = solver.solve(seed, f1, resolve(solver, {"backend": "clarabel"})).raceline
+    # the same QPs: cvxpy solves every QP to 1e-8, so the direct path does too here (early_tol=0)
+    a = solver.solve(seed, f1, resolve(solver, {"backend": "clarabel", "early_tol": "0"})).raceline
     b = solver.solve(seed, f1, resolve(solver, {"backend": "cvxpy"})).raceline
     assert np.allclose(a.d_m, b.d_m, atol=1e-5)
     weighted = solver.solve(seed, f1, resolve(solver, {"weighted": "true", "iterations": "3", "tol_radpm": "1e-9"}))
