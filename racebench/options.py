@@ -8,6 +8,11 @@ receives a dict with a typed value for each of its own options, defaults filled 
 
 An option named ``<prefix>.*`` (mintime's ``ipopt.*``) accepts any key under that prefix and
 passes the values through as a dict under ``<prefix>``, numbers converted.
+
+A **profile** is a named, documented set of option values (:class:`Profile`), offered by an
+option of the schema that lists them (:func:`profile_option`, written ``-o <plugin>.profile=NAME``).
+Choosing one is the same as giving its values one by one; options given beside it win. The
+profile's name stays an option of its own, so it is recorded with the run and enters its key.
 """
 
 from __future__ import annotations
@@ -50,6 +55,7 @@ class Option:
     display: bool = False
     allow_inf: bool = False
     check: Callable[[str, Any, str], Any] | None = None
+    profiles: tuple["Profile", ...] = ()
 
     @property
     def is_passthrough(self) -> bool:
@@ -105,6 +111,38 @@ class Option:
         return kind
 
 
+@dataclass(frozen=True)
+class Profile:
+    """A named set of option values (``key → text``, as written after ``-o``) and why it exists."""
+
+    name: str
+    help: str
+    values: tuple[tuple[str, str], ...]
+    """``(key, text)`` pairs; a mapping given here is frozen into them (the profile stays hashable)."""
+
+    def __post_init__(self):
+        pairs = self.values.items() if isinstance(self.values, Mapping) else self.values
+        object.__setattr__(self, "values", tuple((str(k), str(v)) for k, v in pairs))
+
+
+def profile_option(profiles: Iterable[Profile], default: str = "default") -> Option:
+    """The ``profile`` option of a schema: one of ``profiles`` (and ``default``, which sets nothing)."""
+    profiles = (Profile(default, "no profile: every option at its own default", {}), *profiles)
+    names = tuple(p.name for p in profiles)
+    return Option("profile", str, default, "a named set of option values (see the profiles table); "
+                  "options given beside it win", choices=names, profiles=profiles)
+
+
+def expand_profile(plugin: str, schema: Iterable[Option], given: Mapping[str, Any]) -> dict[str, Any]:
+    """``given`` with the chosen profile's values filled in under it (given keys win)."""
+    option = next((o for o in schema if o.profiles), None)
+    if option is None or "profile" not in given:
+        return dict(given)
+    name = option.parse(given["profile"], f"{plugin}.profile")
+    chosen = next(p for p in option.profiles if p.name == name)
+    return {**dict(chosen.values), **given}
+
+
 def defaults(schema: Iterable[Option]) -> dict[str, Any]:
     """Every option of ``schema`` at its default (pass-through options as empty dicts)."""
     return {o.name[:-2] if o.is_passthrough else o.name: ({} if o.is_passthrough else o.default) for o in schema}
@@ -113,6 +151,7 @@ def defaults(schema: Iterable[Option]) -> dict[str, Any]:
 def parse_plugin_options(plugin: str, schema: Iterable[Option], given: Mapping[str, Any]) -> dict[str, Any]:
     """Typed values of ``given`` (key → text) for one plugin; unknown keys are an error."""
     schema = list(schema)
+    given = expand_profile(plugin, schema, given)
     by_name = {o.name: o for o in schema if not o.is_passthrough}
     prefixes = {o.name[:-2]: o for o in schema if o.is_passthrough}
     out: dict[str, Any] = {}

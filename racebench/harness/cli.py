@@ -153,6 +153,9 @@ def options_cmd(name):
     for obj in found:
         if obj.options:
             console.print(options_table(name, obj.options))
+            for option in obj.options:
+                if option.profiles:
+                    console.print(profiles_table(name, option.profiles))
         else:
             console.print(f"{name} takes no options")
 
@@ -163,6 +166,18 @@ def options_table(name: str, options) -> Table:
         table.add_column(col, overflow="fold")
     for o in options:
         table.add_row(o.name, o.describe(), "(auto)" if o.default is None else str(o.default), escape(o.help))
+    return table
+
+
+def profiles_table(name: str, profiles) -> Table:
+    """A plugin's profiles: the option values each one sets, and what it is for."""
+    table = Table(title=f"{name} profiles (-o {name}.profile=NAME; options given beside it win)",
+                  title_justify="left")
+    for col in ("profile", "sets", "help"):
+        table.add_column(col, overflow="fold")
+    for p in profiles:
+        sets = " ".join(f"{k}={v}" for k, v in p.values) or "–"
+        table.add_row(p.name, escape(sets), escape(p.help))
     return table
 
 

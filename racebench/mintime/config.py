@@ -12,13 +12,14 @@ import math
 from dataclasses import dataclass, field, replace
 
 from racebench.errors import InputError
-from racebench.options import Option, defaults, parse_plugin_options
+from racebench.options import Option, Profile, defaults, parse_plugin_options, profile_option
 from racebench.vehicle import Vehicle
 
 SEEDS = ("geometry", "full")
 SCALINGS = ("vehicle", "tum", "none")
 BUILDS = ("mapped", "sx", "mx")
 COMPILES = ("auto", "on", "off")
+ROW_SCALINGS = ("limits", "tum")
 
 def _check_ipopt(name: str, value, where: str):
     """An ``ipopt.<name>`` value checked by IPOPT's own option list (CasADi imported only then)."""
@@ -27,7 +28,19 @@ def _check_ipopt(name: str, value, where: str):
     return check_ipopt_option(name, value, where)
 
 
+REFERENCE = Profile("reference", (
+    "the NLP of TUM's opt_mintime (the public reference of Christ et al. 2021), difference by "
+    "difference (docs/mintime.md, 'The reference regime'): its constraint placement, variable "
+    "and row scaling, two-sided friction rows, yaw-rate bound and iteration cap"), {
+    "path_points": "end", "scaling": "tum", "row_scaling": "tum", "friction_lower": "0",
+    "omega_max_radps": "1.5707963267948966", "track_prep": "tum", "penalty_force_n": "10000",
+    "max_iter": "2000",
+})
+PROFILES = (REFERENCE,)
+"""Named option sets of ``mintime`` (``-o mintime.profile=NAME``), besides ``default``."""
+
 OPTIONS: tuple[Option, ...] = (
+    profile_option(PROFILES),
     Option("step_m", float, None, "collocation interval along the reference line [m] (default 3.0 for full-size cars, 0.15 below 1 m wheelbase)", low=0, low_open=True),
     Option("seed", str, "geometry", "how the seed line becomes IPOPT's initial point: geometry (n, ξ only) or full (all states and controls)", choices=SEEDS),
     Option("max_iter", int, 3000, "IPOPT iteration cap (hitting it fails the run with status Maximum_Iterations_Exceeded)", low=1),
@@ -37,6 +50,11 @@ OPTIONS: tuple[Option, ...] = (
     Option("build", str, "mapped", "how derivatives are built: mapped (per-interval SX derivatives mapped), sx (expand the whole NLP), mx", choices=BUILDS),
     Option("compile", str, "auto", "compiled derivatives (build=mapped): auto/on generate the interval functions to C and compile them with the system C compiler (cached; CasADi's virtual machine with a notice where none runs), off keeps the virtual machine", choices=COMPILES),
     Option("scaling", str, "vehicle", "variable scaling: vehicle (from the vehicle's limits), tum (the reference's constants) or none", choices=SCALINGS),
+    Option("row_scaling", str, "limits", "scaling of the path-constraint rows: limits (power, load transfer, pedal overlap and actuator rates divided by the vehicle's limits, ours) or tum (in the scaled variables' units, load transfer in N: the reference's rows)", choices=ROW_SCALINGS),
+    Option("friction_lower", float, -math.inf, "lower bound of the friction-circle rows: -inf (ours, a one-sided row) or 0 (the reference's two-sided 0 ≤ (F_x/μF_z)² + (F_y/μF_z)² ≤ 1, a second barrier term per tyre)", high=0, allow_inf=True),
+    Option("omega_max_radps", float, None, "bound on the yaw rate at the grid points [rad/s] (default max(π/2, 1.5·v_max·max|κ|); the reference: π/2)", low=0, low_open=True),
+    Option("track_prep", str, "ours", "the reference line solved on: ours (the track resampled to step_m, κ from its spline) or tum (re-fitted by a periodic smoothing spline, s = 10 m², sampled evenly in the spline parameter, κ from chord headings, exactly step_m per interval: the reference's preprocessing)", choices=("ours", "tum")),
+    Option("penalty_force_n", float, None, "force unit of the force-rate penalty Σ(ΔF/F_n)² [N] (default m·g; the reference: 10 000 N)", low=0, low_open=True),
     Option("tol", float, 1e-7, "IPOPT convergence tolerance", low=0, low_open=True),
     Option("mu_strategy", str, "monotone", "IPOPT barrier strategy: monotone or adaptive", choices=("monotone", "adaptive")),
     Option("mu_init", float, 0.1, "IPOPT initial barrier parameter", low=0, low_open=True),
@@ -60,6 +78,8 @@ class MintimeConfig:
     """Resolved options (units in the names)."""
 
     step_m: float
+    profile: str = "default"
+    """The profile the options came from (recorded; its values are already in the fields)."""
     seed: str = "geometry"
     max_iter: int = 3000
     max_time_s: float = math.inf
@@ -68,6 +88,11 @@ class MintimeConfig:
     compile: str = "auto"
     path_points: str = "all"
     scaling: str = "vehicle"
+    row_scaling: str = "limits"
+    friction_lower: float = -math.inf
+    omega_max_radps: float | None = None
+    track_prep: str = "ours"
+    penalty_force_n: float | None = None
     tol: float = 1e-7
     mu_strategy: str = "monotone"
     mu_init: float = 0.1

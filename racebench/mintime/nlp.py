@@ -289,24 +289,43 @@ class Transcription:
         )
         f_sum = du[1] + du[2]
         pen = (self.cfg.penalty_steer * du[0] ** 2
-               + self.cfg.penalty_force * (f_sum / (veh.mass_kg * G_MPS2)) ** 2)
+               + self.cfg.penalty_force * (f_sum / (self.cfg.penalty_force_n or veh.mass_kg * G_MPS2)) ** 2)
         g_extra = []
         for j in range(self.n_alg):  # path constraints at the collocation points too
             u_j = ca.vertcat(u_phys[:3], alg[j] * gamma_s)
             p_j, k_j, l_j, _a = self.model.path(pts[j + 1] * xs, u_j)
-            g_extra += [p_j / veh.power_max_w, k_j, l_j / gamma_s]
-        g = ca.vertcat(*g_col, g_cont, g_power, kamm, g_load, g_pedal, g_rate, *g_extra)
+            g_extra += [p_j / veh.power_max_w, *ca.vertsplit(k_j), l_j / gamma_s]
+        g_path = self._row_factors() * ca.vertcat(g_power, kamm, g_load, g_pedal, g_rate)
+        g_extra = [f * row for f, row in zip(np.tile(self._row_factors()[:6], self.n_alg), g_extra)]
+        g = ca.vertcat(*g_col, g_cont, g_path, *g_extra)
         return ca.Function("interval", [xk, uk, xc, alg, xk1, up, kap_c, kap_k], [g, dt, pen],
                            ["xk", "uk", "xc", "gamma_c", "xk1", "uprev", "kap_c", "kap_k"],
                            ["g", "dt", "pen"])
 
+    def _row_factors(self) -> np.ndarray:
+        """Factors on the path rows (power, friction ×4, load transfer, pedal, rates ×3), which
+        are written divided by the vehicle's limits. ``row_scaling=limits``: all 1. ``tum``: the
+        reference's rows, in the scaled variables' units (power v·F_drive / (v_s·F_s), the
+        load-transfer residual in N, pedal overlap in scaled forces, rates in scaled units/s)."""
+        if self.cfg.row_scaling == "limits":
+            return np.ones(10)
+        veh, (xs, us) = self.vehicle, (self.scales.x, self.scales.u)
+        rates = np.array([veh.steer_max_rad / veh.t_steer_s, veh.drive_force_max_n / veh.t_drive_s,
+                          veh.brake_force_max_n / veh.t_brake_s]) / us[:3]
+        return np.concatenate([[veh.power_max_w / (xs[0] * us[1])], np.ones(4), [us[3]],
+                               [veh.drive_force_max_n * veh.brake_force_max_n / (us[1] * us[2])], rates])
+
     def _row_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.grid.colloc.degree
         inf = np.inf
-        lb = [0.0] * (NX * d + NX) + [-inf] + [-inf] * 4 + [0.0] + [-PEDAL_OVERLAP] + [-1.0, -inf, -1.0]
-        ub = [0.0] * (NX * d + NX) + [1.0] + [1.0] * 4 + [0.0] + [inf] + [1.0, 1.0, inf]
-        lb += ([-inf] * 5 + [0.0]) * self.n_alg
-        ub += ([1.0] * 5 + [0.0]) * self.n_alg
+        fr = self.cfg.friction_lower
+        path_lb = np.array([-inf] + [fr] * 4 + [0.0] + [-PEDAL_OVERLAP] + [-1.0, -inf, -1.0])
+        path_ub = np.array([1.0] + [1.0] * 4 + [0.0] + [inf] + [1.0, 1.0, inf])
+        f = self._row_factors()
+        lb = [0.0] * (NX * d + NX) + list(path_lb * f)
+        ub = [0.0] * (NX * d + NX) + list(path_ub * f)
+        lb += list(path_lb[:6] * f[:6]) * self.n_alg
+        ub += list(path_ub[:6] * f[:6]) * self.n_alg
         return np.array(lb), np.array(ub)
 
     def row_kinds(self) -> np.ndarray:
@@ -419,7 +438,7 @@ class Transcription:
         veh, sc = self.vehicle, self.scales
         trk = self.grid.track
         half_pi = 0.5 * np.pi
-        omega_max = max(half_pi, 1.5 * veh.v_max_mps * float(np.max(np.abs(trk.kappa_radpm))))
+        omega_max = self.cfg.omega_max_radps or max(half_pi, 1.5 * veh.v_max_mps * float(np.max(np.abs(trk.kappa_radpm))))
         lbx = np.full((n, self.BLOCK), -np.inf)
         ubx = np.full((n, self.BLOCK), np.inf)
         x_lo = np.array([1.0, -half_pi, -omega_max, 0.0, -half_pi]) / sc.x

@@ -35,8 +35,13 @@ class MintimeRun:
     (0: none); the solution's iterations include them."""
 
 
-def solver_track(track: Track, step_m: float) -> Track:
-    """The track on the collocation grid (the seed's grid if its step already matches)."""
+def solver_track(track: Track, step_m: float, prep: str = "ours") -> Track:
+    """The track on the collocation grid (the seed's grid if its step already matches);
+    ``prep="tum"``: the reference's preprocessing (:mod:`racebench.mintime.track_prep`)."""
+    if prep == "tum":
+        from racebench.mintime.track_prep import tum_track
+
+        return tum_track(track, step_m)
     n = max(int(round(track.length_m / step_m)), 8)
     if n == track.n_points:
         return track
@@ -47,6 +52,10 @@ def seed_on(track: Track, seed: Raceline) -> Raceline:
     """The seed's d(s) on another grid of the same track (periodic linear interpolation)."""
     if track is seed.track:
         return seed
+    if track.length_m != seed.track.length_m or track.x_m[0] != seed.track.x_m[0]:  # another reference line
+        from racebench.mintime.track_prep import seed_on_track
+
+        return seed_on_track(track, seed)
     return Raceline(track, seed.track.interp(seed.d_m, track.s_m))
 
 
@@ -87,7 +96,7 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
     coarse_sol = None
     warm: InitialPoint | None = None
     if cfg.coarse_step_m:
-        ctrack = solver_track(seed.track, cfg.coarse_step_m)
+        ctrack = solver_track(seed.track, cfg.coarse_step_m, cfg.track_prep)
         ccfg = cfg.with_step(cfg.coarse_step_m)
         ctr = Transcription(ctrack, vehicle, ccfg)
         timings["build"] += ctr.build_time_s
@@ -100,9 +109,9 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
         timings["ipopt"] += coarse_sol.timings_s["ipopt"]
         timings["function_evals"] += coarse_sol.timings_s["function_evals"]
         if coarse_sol.success:
-            ftrack = solver_track(seed.track, cfg.step_m)
+            ftrack = solver_track(seed.track, cfg.step_m, cfg.track_prep)
             warm = from_solution(coarse_sol, ctr.grid, Transcription.grid_for(ftrack))
-    track = solver_track(seed.track, cfg.step_m)
+    track = solver_track(seed.track, cfg.step_m, cfg.track_prep)
     fine_cfg = cfg
     if warm is not None:
         # a primal point near the optimum: start with a small barrier parameter

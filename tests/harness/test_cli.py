@@ -154,6 +154,12 @@ def test_options_are_listed():
     assert "cl takes no options" in bench("options", "cl").output
 
 
+def test_options_lists_the_profiles_with_what_they_set():
+    out = bench("options", "mintime").output
+    assert "mintime profiles (-o mintime.profile=NAME" in out
+    assert "reference" in out and "path_points=end" in out and "scaling=tum" in out
+
+
 def test_inputs_are_checked_up_front(tmp_path, shared_data):
     cases = [
         (["--step", "0"], "--step must be > 0"),

@@ -59,3 +59,37 @@ def test_every_option_has_help_and_a_default_of_its_type():
 
 def test_inf_is_accepted_where_an_option_documents_it(tum_racecar):
     assert parse_options({"max_time_s": "inf"}, tum_racecar).max_time_s == math.inf
+
+
+def test_a_profile_sets_its_documented_values_and_an_explicit_option_wins(tum_racecar):
+    from racebench.mintime.config import REFERENCE
+
+    documented = dict(REFERENCE.values)
+    cfg = parse_options({"profile": "reference"}, tum_racecar)
+    assert cfg.profile == "reference"
+    assert cfg == parse_options({**documented, "profile": "reference"}, tum_racecar)
+    assert (cfg.path_points, cfg.scaling, cfg.row_scaling, cfg.friction_lower, cfg.track_prep) == (
+        "end", "tum", "tum", 0.0, "tum")
+    assert cfg.omega_max_radps == pytest.approx(math.pi / 2) and cfg.max_iter == 2000
+    mine = parse_options({"profile": "reference", "path_points": "all", "max_iter": "50"}, tum_racecar)
+    assert (mine.path_points, mine.max_iter, mine.scaling, mine.profile) == ("all", 50, "tum", "reference")
+    assert parse_options({}, tum_racecar).profile == "default"
+    with pytest.raises(InputError, match=r"mintime.profile='paper': must be one of default, reference"):
+        parse_options({"profile": "paper"}, tum_racecar)
+
+
+def test_a_profile_is_in_the_run_key(tum_racecar):
+    """The profile is an option: the harness records it and it changes the run key."""
+    from racebench.harness.planning import TrackResolver, plan_runs
+    from racebench.harness.plugins import load_registry
+
+    reg = load_registry()
+
+    def spec(**options):
+        plan = plan_runs(reg, TrackResolver(reg), tracks="builtin:hairpin", initializers="cl",
+                         solvers="mintime", options=options)
+        return plan.specs[0]
+
+    plain, profiled = spec(), spec(**{"mintime.profile": "reference"})
+    assert plain.key != profiled.key
+    assert ("profile", "reference") in profiled.solver_options and ("path_points", "end") in profiled.solver_options

@@ -225,3 +225,17 @@ def test_progress_shows_ipopt_iterations_and_changes_nothing_else(tum_racecar, c
     assert all(", violation " in line for line in lines)
     assert (shown.iterations, shown.solver_status) == (quiet.iterations, quiet.solver_status)
     assert shown.metrics["objective"] == quiet.metrics["objective"]  # bit for bit: the callback only reads
+
+
+def test_the_reference_profile_reaches_the_default_lap(tum_racecar):
+    """``profile=reference`` changes the NLP (placement, scaling, rows, bounds, the reference
+    line), not the problem: on a small circuit at a coarse step both reach one lap."""
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+
+    track = BuiltinTracks().load("hairpin", 12.0)
+    default = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "12"}))
+    profiled = SOLVER.solve(centerline(track), tum_racecar,
+                            resolve(SOLVER, {"step_m": "12", "profile": "reference"}))
+    assert default.status == "ok" and profiled.status == "ok", profiled.message
+    assert profiled.raceline.track.step_m == 12.0  # the reference's exact step (track_prep=tum)
+    assert profiled.raceline.lap_time_s == pytest.approx(default.raceline.lap_time_s, rel=5e-3)
