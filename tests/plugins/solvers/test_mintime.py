@@ -232,10 +232,11 @@ def test_the_reference_profile_reaches_the_default_lap(tum_racecar):
     line), not the problem: on a small circuit at a coarse step both reach one lap."""
     from racebench.plugins.tracks.builtin import BuiltinTracks
 
-    track = BuiltinTracks().load("hairpin", 12.0)
-    default = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "12"}))
+    track = BuiltinTracks().load("figure-eight", 15.0)
+    default = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "15"}))
     profiled = SOLVER.solve(centerline(track), tum_racecar,
-                            resolve(SOLVER, {"step_m": "12", "profile": "reference"}))
+                            resolve(SOLVER, {"step_m": "15", "profile": "reference"}))
     assert default.status == "ok" and profiled.status == "ok", profiled.message
-    assert profiled.raceline.track.step_m == 12.0  # the reference's exact step (track_prep=tum)
+    assert profiled.raceline.track.step_m == 15.0  # the reference's exact step (track_prep=tum)
+    assert profiled.metrics["intervals"] == default.metrics["intervals"] + 1  # ⌈L/h⌉, not round(L/h)
     assert profiled.raceline.lap_time_s == pytest.approx(default.raceline.lap_time_s, rel=5e-3)
