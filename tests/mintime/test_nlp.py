@@ -82,3 +82,31 @@ def test_ctrl_c_in_a_watched_solve_stops_ipopt_and_interrupts(tum_racecar):
         assert seen == [0, 1, 2] and signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def test_the_reference_rows_and_bounds_are_the_same_constraints_rescaled(tum_racecar):
+    """row_scaling=tum multiplies each path row and its bounds by one factor (the feasible set
+    stays); friction_lower=0 gives the friction rows a lower bound; omega_max_radps the ω bound."""
+    track = circle(40.0, 5.0, 10.0)
+    base = Transcription(track, tum_racecar, parse_options({"step_m": "10", "path_points": "end"}, tum_racecar))
+    ref = Transcription(track, tum_racecar, parse_options(
+        {"step_m": "10", "path_points": "end", "scaling": "tum", "row_scaling": "tum", "friction_lower": "0",
+         "omega_max_radps": "1.5"}, tum_racecar))
+    kinds = ref.row_kinds()
+    power = np.flatnonzero(kinds == "power")[0]
+    assert ref.ubg[power] == pytest.approx(tum_racecar.power_max_w / (50.0 * 7500.0))
+    assert np.all(ref.lbg[kinds == "friction"] == 0.0) and np.all(base.lbg[kinds == "friction"] == -np.inf)
+    assert np.all(ref.ubg[kinds == "friction"] == 1.0)
+    rate = np.flatnonzero(kinds == "rate_steer")[0]
+    assert ref.ubg[rate] == pytest.approx(tum_racecar.steer_max_rad / tum_racecar.t_steer_s / 0.5)
+    omega = ref.ubx.reshape(track.n_points, -1)[:, 2] * ref.scales.x[2]
+    assert np.allclose(omega, 1.5)
+    # the same physical point has the same rows up to those factors
+    x = np.tile([20.0, 0.01, 0.3, 0.5, 0.02], (track.n_points, 1))
+    u = np.tile([0.02, 2000.0, -500.0, 800.0], (track.n_points, 1))
+    xc = np.repeat(x[:, None, :], 3, axis=1)
+    g_base = np.asarray(base.g_fn(base.pack(x, u, xc))).ravel()
+    g_ref = np.asarray(ref.g_fn(ref.pack(x, u, xc))).ravel()
+    load = kinds == "load_transfer"
+    assert np.allclose(g_ref[load], g_base[load] * base.scales.u[3])
+    assert np.allclose(g_ref[kinds == "friction"], g_base[kinds == "friction"])
