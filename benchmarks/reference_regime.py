@@ -4,7 +4,8 @@ difference between its NLP and ours as one ``mintime`` option, alone and combine
 centerline seed).
 
     python benchmarks/reference_regime.py [--tracks Spielberg,Monza,Sakhir] [--only REGEX]
-        [--reference-cmd 'PYTHON DRIVER {track} OUTDIR/{track}'] [--reference-log DIR]
+        [--reference-cmd 'PYTHON benchmarks/reference_driver.py {track} OUTDIR/{track}'] [--reference-log DIR]
+    python benchmarks/reference_regime.py --builtin hairpin --step 12    # the quick screen
 
 Every row is a whole run (track import → solve → CSV export) of our transcription with the
 row's options. ``--reference-cmd`` runs the reference itself first, per track, in the same
@@ -42,6 +43,10 @@ CONFIGS: list[tuple[str, dict]] = [
     ("end + penalty_force_n=10000", {**REF, "penalty_force_n": "10000"}),
     ("default + friction_lower=0", {"friction_lower": "0"}),
     ("profile=reference", {"profile": "reference"}),
+    ("profile, friction_lower=-inf", {"profile": "reference", "friction_lower": "-inf"}),
+    ("profile, track_prep=ours", {"profile": "reference", "track_prep": "ours"}),
+    ("profile, row_scaling=limits", {"profile": "reference", "row_scaling": "limits"}),
+    ("profile, scaling=vehicle", {"profile": "reference", "scaling": "vehicle"}),
 ]
 """(label, options): each difference on its own over the reference's placement, then together."""
 
@@ -95,6 +100,24 @@ def table(rows: list[dict], tracks: list[str], refs: dict) -> str:
     return "\n".join(out)
 
 
+def builtin_run(name: str, step_m: str, options: dict) -> dict:
+    """One solve on a builtin track (tum-racecar, centerline seed): iterations and lap."""
+    import numpy as np
+
+    from mintime_common import VEHICLES, MintimeSolver, Raceline, load_vehicle, resolve
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+
+    load = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    track = BuiltinTracks().load(name, float(step_m))
+    solver = MintimeSolver()
+    res = solver.solve(Raceline(track, np.zeros(track.n_points)), load_vehicle(VEHICLES / "tum-racecar.toml"),
+                       resolve(solver, {**options, "step_m": step_m}))
+    return {"track": name, "iterations": res.iterations, "status": res.solver_status, "wall_s": time.perf_counter() - t0,
+            "lap_time_s": res.raceline.lap_time_s if res.raceline is not None else float("nan"),
+            "load": 0.5 * (load + os.getloadavg()[0])}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--tracks", default="Spielberg,Monza,Sakhir")
@@ -103,9 +126,11 @@ def main():
     ap.add_argument("--reference-cmd", default=None, help="command running the reference on {track}")
     ap.add_argument("--reference-log", type=Path, default=None, help="folder with ref_<track>/log.txt")
     ap.add_argument("--max-time-s", default="1800", help="IPOPT wall-time cap of each of our runs")
+    ap.add_argument("--builtin", default=None, help="a builtin track instead (no reference), e.g. hairpin")
+    ap.add_argument("--step", default="12", help="the collocation step on --builtin [m]")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    tracks = args.tracks.split(",")
+    tracks = [args.builtin] if args.builtin else args.tracks.split(",")
     print(f"machine: {machine()}\n", flush=True)
     refs = {}
     for t in tracks:
@@ -120,7 +145,10 @@ def main():
         if args.only and not re.search(args.only, label):
             continue
         for t in tracks:
-            row = timed_run(t, "tum-racecar", {"step_m": "3", "max_time_s": args.max_time_s, **opts}, out_dir=args.out)
+            if args.builtin:
+                row = builtin_run(t, args.step, {"max_time_s": args.max_time_s, **opts})
+            else:
+                row = timed_run(t, "tum-racecar", {"step_m": "3", "max_time_s": args.max_time_s, **opts}, out_dir=args.out)
             row["label"] = label
             rows.append(row)
             print(f"{t} | {label}: {row['iterations']} it, lap {row['lap_time_s']:.3f} s, {row['status']}, "
