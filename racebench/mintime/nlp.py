@@ -16,6 +16,10 @@ of interval N−1 the state X_0 (periodicity without extra variables). Per inter
 - bounds: track limits on n at the grid points (with ``optimization_width_m``), steering,
   force limits, 1 m/s ≤ v ≤ v_max, |β|, |ξ| ≤ π/2.
 
+The path rows are divided by the vehicle's limits; ``row_scaling=tum``, ``friction_lower=0``
+and ``omega_max_radps`` write them, and the yaw-rate bound, as the reference does
+(docs/mintime.md, "The reference regime").
+
 Objective: lap time Σ_k h Σ_j B_j (1 − nκ)/(v cos(ξ + β)) plus small control-rate penalties.
 The whole NLP is built from one interval function mapped over N columns. ``build``:
 ``mapped`` (default) differentiates that small function once and maps its Jacobian and
