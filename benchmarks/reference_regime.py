@@ -44,7 +44,7 @@ CONFIGS: list[tuple[str, dict]] = [
     ("default + friction_lower=0", {"friction_lower": "0"}),
     ("profile=reference", {"profile": "reference"}),
     ("profile, friction_lower=-inf", {"profile": "reference", "friction_lower": "-inf"}),
-    ("profile, track_prep=ours", {"profile": "reference", "track_prep": "ours"}),
+    ("profile + track_prep=tum", {"profile": "reference", "track_prep": "tum"}),
     ("profile, row_scaling=limits", {"profile": "reference", "row_scaling": "limits"}),
     ("profile, scaling=vehicle", {"profile": "reference", "scaling": "vehicle"}),
 ]

@@ -31,9 +31,10 @@ def _check_ipopt(name: str, value, where: str):
 REFERENCE = Profile("reference", (
     "the NLP of TUM's opt_mintime (the public reference of Christ et al. 2021), difference by "
     "difference (docs/mintime.md, 'The reference regime'): its constraint placement, variable "
-    "and row scaling, two-sided friction rows, yaw-rate bound and iteration cap"), {
+    "and row scaling, two-sided friction rows, yaw-rate bound, force-penalty unit and iteration cap; "
+    "not its preprocessing of the line (track_prep=tum: with it IPOPT failed on Spielberg)"), {
     "path_points": "end", "scaling": "tum", "row_scaling": "tum", "friction_lower": "0",
-    "omega_max_radps": "1.5707963267948966", "track_prep": "tum", "penalty_force_n": "10000",
+    "omega_max_radps": "1.5707963267948966", "penalty_force_n": "10000",
     "max_iter": "2000",
 })
 PROFILES = (REFERENCE,)

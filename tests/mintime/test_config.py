@@ -68,8 +68,8 @@ def test_a_profile_sets_its_documented_values_and_an_explicit_option_wins(tum_ra
     cfg = parse_options({"profile": "reference"}, tum_racecar)
     assert cfg.profile == "reference"
     assert cfg == parse_options({**documented, "profile": "reference"}, tum_racecar)
-    assert (cfg.path_points, cfg.scaling, cfg.row_scaling, cfg.friction_lower, cfg.track_prep) == (
-        "end", "tum", "tum", 0.0, "tum")
+    assert (cfg.path_points, cfg.scaling, cfg.row_scaling, cfg.friction_lower, cfg.penalty_force_n) == (
+        "end", "tum", "tum", 0.0, 10000.0)
     assert cfg.omega_max_radps == pytest.approx(math.pi / 2) and cfg.max_iter == 2000
     mine = parse_options({"profile": "reference", "path_points": "all", "max_iter": "50"}, tum_racecar)
     assert (mine.path_points, mine.max_iter, mine.scaling, mine.profile) == ("all", 50, "tum", "reference")

@@ -228,14 +228,15 @@ def test_progress_shows_ipopt_iterations_and_changes_nothing_else(tum_racecar, c
 
 
 def test_the_reference_profile_reaches_the_default_lap(tum_racecar):
-    """``profile=reference`` changes the NLP (placement, scaling, rows, bounds, the reference
-    line), not the problem: on a small circuit at a coarse step both reach one lap."""
+    """``profile=reference`` changes the NLP (placement, scaling, rows, bounds), not the
+    problem: on a small circuit at a coarse step both reach one lap; so does the reference's
+    preprocessing of the line on top (``track_prep=tum``, its exact step and ⌈L/h⌉ intervals)."""
     from racebench.plugins.tracks.builtin import BuiltinTracks
 
     track = BuiltinTracks().load("figure-eight", 15.0)
     default = SOLVER.solve(centerline(track), tum_racecar, resolve(SOLVER, {"step_m": "15"}))
     profiled = SOLVER.solve(centerline(track), tum_racecar,
-                            resolve(SOLVER, {"step_m": "15", "profile": "reference"}))
+                            resolve(SOLVER, {"step_m": "15", "profile": "reference", "track_prep": "tum"}))
     assert default.status == "ok" and profiled.status == "ok", profiled.message
     assert profiled.raceline.track.step_m == 15.0  # the reference's exact step (track_prep=tum)
     assert profiled.metrics["intervals"] == default.metrics["intervals"] + 1  # ⌈L/h⌉, not round(L/h)
