@@ -69,6 +69,9 @@ def main() -> None:
         except InputError:
             too_narrow.append(spec)  # no line of this vehicle fits: not a generation time
     names = args.init.split(",") if args.init else list(reg.initializers)
+    # an initializer that starts from a stored solution (``warm``) needs a results folder: not a generation time
+    needs_folder = [n for n in names if getattr(reg.initializers[n], "uses_results_folder", False)]
+    names = [n for n in names if n not in needs_folder]
     load0 = os.getloadavg()[0]
     rows = []
     for name in names:
@@ -103,6 +106,9 @@ def main() -> None:
     if too_narrow:
         print(f"\nNot timed: {', '.join(too_narrow)} (narrower than the {args.vehicle}'s "
               f"{vehicle.optimization_width_m} m optimization width).")
+    if needs_folder:
+        print(f"\nNot timed: {', '.join(needs_folder)} (starts from a stored solution in a results folder: "
+              "its time is reading and mapping that solution, recorded as init_time_s in each row).")
     for name, *_, err in rows:
         if err:
             print(f"\n{name}, first failure: {err}")

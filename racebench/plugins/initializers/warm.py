@@ -65,7 +65,10 @@ class WarmInitializer:
                                     "or -o warm.fallback=cl"))
 
     def generate(self, track, vehicle, options) -> Raceline | InitialGuess:
-        given, folder = options["from"], Path(options[RESULTS_FOLDER])
+        given = options["from"]
+        if not given and not options.get(RESULTS_FOLDER):
+            raise InputError("initializer warm: outside bench run it needs -o warm.from=<run key | results folder>")
+        folder = Path(options.get(RESULTS_FOLDER) or ".")
         rows, where = _candidates(given, folder, track.name)
         if not rows:
             if options["fallback"] == "cl" and not given:

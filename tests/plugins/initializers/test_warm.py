@@ -78,3 +78,15 @@ def test_a_sweep_runs_as_a_chain_and_a_resume_after_a_kill_finishes_only_the_res
     again = rows(tmp_path / "again")[0]
     assert again["seed_source"] == chain[1]["run_key"] and again["iterations"] <= 10
     assert again["lap_time_s"] == pytest.approx(chain[1]["lap_time_s"], abs=1e-4)
+
+
+def test_warm_outside_bench_run_needs_a_source():
+    """Called directly (a script, a benchmark) without a run folder or ``from``: one clear error."""
+    from racebench.errors import InputError
+    from racebench.options import defaults
+
+    reg = load_registry()
+    warm = reg.initializers["warm"]
+    track = TrackResolver(reg).load("builtin:hairpin", 12.0)
+    with pytest.raises(InputError, match="needs -o warm.from"):
+        warm.generate(track, reg.vehicle("f1"), defaults(warm.options))
