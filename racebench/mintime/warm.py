@@ -4,7 +4,7 @@
 IPOPT's primal vector ``w``, its bound and constraint multipliers ``lam_x`` and ``lam_g``, the grid
 ``s_m``, the scales of the block columns, and a header with the step, the track, the vehicle's
 name, parameter hash and parameters, and the settings that shape the NLP (``path_points``,
-``scaling``, the penalties).
+``scaling``, the penalties and the reference regime's row options, :data:`SHAPE_SETTINGS`).
 
 **Mapped** (:func:`warm_point`) onto any transcription of a track with the same block layout:
 - another step: every block column (states at the grid points, controls, collocation states,
@@ -39,7 +39,8 @@ FORMAT = 1
 """Version of the stored layout; a file of another version is refused with one line."""
 LAYOUT_SETTINGS = ("path_points",)
 """Settings that change the NLP's block layout: a solution maps only onto the same."""
-SHAPE_SETTINGS = ("path_points", "scaling", "penalty_steer", "penalty_force")
+SHAPE_SETTINGS = ("path_points", "scaling", "penalty_steer", "penalty_force", "row_scaling", "friction_lower",
+                  "omega_max_radps", "track_prep", "penalty_force_n")
 """Settings that shape the NLP (stored; the nearest-source search prefers equal ones)."""
 
 NEAR_SOLUTION = 1e-3
