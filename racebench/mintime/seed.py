@@ -25,7 +25,7 @@ from scipy.ndimage import gaussian_filter1d, maximum_filter1d
 
 from racebench.mincurv import min_curvature
 from racebench.mintime.model import NU, NX
-from racebench.mintime.nlp import Grid, NlpSolution
+from racebench.mintime.nlp import Grid
 from racebench.qss_axles import speed_profile
 from racebench.raceline import Raceline
 from racebench.vehicle import G_MPS2, Tyre, Vehicle
@@ -166,24 +166,3 @@ def full_seed(grid: Grid, line: Raceline, veh: Vehicle, grip_share: float = GRIP
     f_brake = np.clip(f_k, -veh.brake_force_max_n, 0.0)
     u = np.stack([delta_k, f_drive, f_brake, gamma.mean(axis=1)], axis=-1)
     return _assemble(pts, u, gamma_c=gamma[:, 1:].copy())
-
-
-def from_solution(coarse: NlpSolution, coarse_grid: Grid, grid: Grid) -> InitialPoint:
-    """A coarser grid's solution interpolated onto ``grid`` (states linear in s, controls between midpoints)."""
-    length = grid.track.length_m
-    s_c = np.concatenate([coarse_grid.track.s_m[:, None], coarse_grid.s_colloc_m], axis=1).ravel()
-    x_c = np.concatenate([coarse.x[:, None, :], coarse.xc], axis=1).reshape(-1, NX)
-    order = np.argsort(s_c)
-    s_c, x_c = s_c[order], x_c[order]
-    s_ext = np.concatenate([s_c[-1:] - length, s_c, s_c[:1] + length])
-    x_ext = np.concatenate([x_c[-1:], x_c, x_c[:1]])
-    s_f = np.concatenate([grid.track.s_m[:, None], grid.s_colloc_m], axis=1)
-    s_fw = np.mod(s_f.ravel(), length)
-    pts = np.stack([np.interp(s_fw, s_ext, x_ext[:, i]) for i in range(NX)], axis=-1)
-    pts = pts.reshape(s_f.shape + (NX,))
-    mid_c = coarse_grid.track.s_m + 0.5 * coarse_grid.h_m
-    mid_ext = np.concatenate([mid_c[-1:] - length, mid_c, mid_c[:1] + length])
-    u_ext = np.concatenate([coarse.u[-1:], coarse.u, coarse.u[:1]])
-    mid_f = np.mod(grid.track.s_m + 0.5 * grid.h_m, length)
-    u = np.stack([np.interp(mid_f, mid_ext, u_ext[:, i]) for i in range(NU)], axis=-1)
-    return _assemble(pts, u)

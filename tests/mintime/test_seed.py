@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from racebench.mintime.collocation import legendre
-from racebench.mintime.nlp import Grid, NlpSolution
+from racebench.mintime.nlp import Grid
 from dataclasses import replace
 
 from racebench.mintime.config import config_from_values, OPTIONS
 from racebench.mincurv import min_curvature
-from racebench.mintime.seed import GRIP_SHARE, drivable_line, from_solution, full_seed, geometry_seed, inverse_slip_angle
+from racebench.mintime.seed import GRIP_SHARE, drivable_line, full_seed, geometry_seed, inverse_slip_angle
 from racebench.mintime.solve import barrier_start
 from racebench.options import defaults
 from racebench.qss import speed_profile
@@ -89,28 +89,6 @@ def test_inverse_slip_angle_inverts_the_magic_formula(tum_racecar):
     ratio = np.sin(tyre.C * np.arctan(ba - tyre.E * (ba - np.arctan(ba))))
     assert np.allclose(inverse_slip_angle(ratio, tyre), alpha, atol=1e-4)
     assert inverse_slip_angle(np.array([5.0]), tyre)[0] < 0.2  # beyond the peak: clipped, not NaN
-
-
-def test_coarse_solution_interpolates_linear_fields_exactly():
-    coarse = circle(50.0, 5.0, 10.0)
-    fine = coarse.resampled(5.0)
-    cg, fg = Grid(coarse, legendre(3)), Grid(fine, legendre(3))
-    s_grid, s_col = coarse.s_m, cg.s_colloc_m
-    # a periodic field that is linear between the coarse points: a triangle wave in s
-    L = coarse.length_m
-
-    def tri(s):
-        return 1.0 - np.abs(np.mod(s, L) / L * 2 - 1.0)
-
-    x = np.stack([tri(s_grid) * (i + 1) for i in range(5)], axis=1)
-    xc = np.stack([tri(s_col) * (i + 1) for i in range(5)], axis=2)
-    u = np.stack([tri(s_grid + 0.5 * cg.h_m) * (i + 1) for i in range(4)], axis=1)
-    sol = NlpSolution(x=x, u=u, xc=xc, lap_time_s=0.0, objective=0.0, return_status="", success=True, iterations=0)
-    init = from_solution(sol, cg, fg)
-    assert np.allclose(init.x[:, 2], 3 * tri(fine.s_m), atol=0.02)
-    mid = fine.s_m + 0.5 * fg.h_m
-    away = (mid > cg.h_m) & (mid < L - cg.h_m)  # the triangle's kink at s = 0 is not linear
-    assert np.allclose(init.u[away, 1], 2 * tri(mid[away]), atol=1e-9)
 
 
 def test_a_line_the_car_can_steer_is_kept_as_it_is(tum_racecar):

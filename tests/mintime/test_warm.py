@@ -8,7 +8,7 @@ import pytest
 from racebench.mintime.config import parse_options
 from racebench.mintime.nlp import Transcription
 from racebench.mintime.solve import solve_mintime, solver_track
-from racebench.mintime.warm import mismatch, stored_solution, warm_point, warm_start
+from racebench.mintime.warm import _resample, mismatch, stored_solution, warm_point, warm_start
 from racebench.plugins.tracks.builtin import BuiltinTracks
 from racebench.raceline import Raceline
 from racebench.solution import StoredSolution
@@ -87,3 +87,23 @@ def test_the_start_follows_the_points_violation():
     assert warm_start(3.0, True, {})["warm_start_init_point"] == "yes"
     assert warm_start(50.0, True, {}) is None and warm_start(1e-5, False, {}) is None
     assert warm_start(1e-5, True, {"mu_init": 0.01})["mu_init"] == 0.01  # ipopt.* wins
+
+
+def test_a_coarse_solution_maps_linear_fields_exactly_onto_a_finer_grid():
+    """States (at τ = 0) and controls (at τ = ½) of a coarse grid, linear between its points (a
+    periodic triangle wave in s), land on a grid twice as fine exactly (coarse-to-fine and warm)."""
+    n_coarse, n_fine = 32, 64
+
+    def tri(frac):
+        return 1.0 - np.abs(np.mod(frac, 1.0) * 2 - 1.0)
+
+    k = np.arange(n_coarse)
+    values = np.stack([tri(k / n_coarse) * 3, tri((k + 0.5) / n_coarse) * 2], axis=1)
+    mapped = _resample(values, np.array([0.0, 0.5]), n_coarse, n_fine)
+    kf = np.arange(n_fine)
+    assert np.allclose(mapped[:, 0], 3 * tri(kf / n_fine), atol=1e-12)
+    mid = (kf + 0.5) / n_fine
+    kinks = np.array([0.0, 0.5, 1.0])  # the triangle's kinks fall between two coarse controls: not linear there
+    away = np.min(np.abs(mid[:, None] - kinks[None, :]), axis=1) > 1 / n_coarse
+    assert np.allclose(mapped[away, 1], 2 * tri(mid[away]), atol=1e-9)
+    assert np.array_equal(_resample(values, np.array([0.0, 0.5]), n_coarse, n_coarse), values)
