@@ -362,3 +362,73 @@ def test_inexact_early_qps_reach_the_optimum_of_exact_qps():
     for bad in ({"early_tol": -1e-4}, {"early_step_m": float("nan")}):
         with pytest.raises(InputError, match=next(iter(bad))):
             mc.min_curvature(track, 2.0, **bad)
+
+
+def _hairpin_qp():
+    """The hairpin's QP linearized at the line after one QP (bounds active in its answer)."""
+    from racebench.mincurv.qp import _qp_data
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+
+    track = BuiltinTracks().load("hairpin", 2.0)
+    first = mc.min_curvature(track, 2.0, max_iterations=1)
+    lin = mc.linearize(mc._points(track, first.d_m))
+    return track, _qp_data(track, lin, first.d_m, first.lower_m, first.upper_m, True)
+
+
+def test_a_reused_solver_gives_the_answer_of_a_fresh_one():
+    # reuse_solver: the second QP goes through DefaultSolver.update (no new solver), and with the
+    # same numbers it gives the fresh solver's answer (the equilibration is applied in one step
+    # instead of Ruiz's iterations, so not to the last bit)
+    from racebench.mincurv.qp import _ClarabelQP
+
+    track, qd = _hairpin_qp()
+    fresh = _ClarabelQP(track.n_points, 200)
+    alpha, *_ = fresh.solve(qd)
+    reused = _ClarabelQP(track.n_points, 200, reuse=True)
+    reused.solve(qd)
+    alpha_r, *_, status, _ = reused.solve(qd)
+    assert status == "Solved" and reused.builds == 1 and reused.solves == 2
+    assert np.max(np.abs(alpha_r - alpha)) < 1e-6  # Clarabel's 1e-8 gap and feasibility tolerance
+
+
+def test_the_active_guess_is_kept_only_when_it_is_the_qps_optimum():
+    # active_guess: the equality QP of the last exact answer's active bounds solves the same QP
+    # again; a wrong guess (no bound active) fails the KKT check and the QP is solved as usual
+    from racebench.mincurv.qp import _ClarabelQP
+
+    track, qd = _hairpin_qp()
+    qp = _ClarabelQP(track.n_points, 200, guess=True)
+    ipm = qp.solve(qd)  # the interior-point answer: its active bounds are the guess
+    assert qp.guesses == [0, 0] and (qp.active[0].any() or qp.active[1].any())
+    guessed = qp.solve(qd)
+    assert guessed[3] == "Solved" and qp.guesses[1] == 1 and guessed[4] <= 5
+    # the same optimum: the QP is flat along some directions (its answers differ by < 1 mm)
+    assert _qp_cost(qd, *guessed[:3]) == pytest.approx(_qp_cost(qd, *ipm[:3]), rel=1e-8)
+    assert np.max(np.abs(guessed[0] - ipm[0])) < 1e-3
+    assert np.all((guessed[0] <= qd.ub + 1e-9) & (guessed[0] >= qd.lb - 1e-9))
+    qp.active = (np.zeros(track.n_points, bool), np.zeros(track.n_points, bool))
+    wrong = qp.solve(qd)
+    assert qp.guesses[1] == 1  # rejected, solved with the inequalities
+    assert np.max(np.abs(wrong[0] - ipm[0])) < 1e-6
+
+
+def _qp_cost(qd, alpha, mx, my) -> float:
+    """The QP's objective Σ (e + J z)² + q_α·α at z = (α, M^x, M^y)."""
+    z = (alpha, np.roll(alpha, -1), mx, np.roll(mx, -1), my, np.roll(my, -1))
+    return float(sum(np.sum((e + sum(jac[k] * v for k, v in zip(("a0", "a1", "x0", "x1", "y0", "y1"), z))) ** 2)
+                     for jac, e in qd.blocks) + qd.q_alpha @ alpha)
+
+
+@pytest.mark.parametrize("opts", [{"reuse_solver": True}, {"active_guess": True}])
+def test_reuse_and_active_guess_reach_the_default_optimum_and_repeat_bit_identically(opts):
+    from racebench.plugins.tracks.builtin import BuiltinTracks
+
+    track = BuiltinTracks().load("chicane", 2.0)
+    default = mc.min_curvature(track, 2.0)
+    res = mc.min_curvature(track, 2.0, **opts)
+    assert res.converged
+    assert res.objective == pytest.approx(default.objective, rel=1e-6)
+    assert np.max(np.abs(res.d_m - default.d_m)) < 0.01
+    mc.min_curvature(BuiltinTracks().load("hairpin", 2.0), 2.0, **opts)  # something else in between
+    again = mc.min_curvature(track, 2.0, **opts)
+    assert np.array_equal(again.d_m, res.d_m) and again.objective == res.objective

@@ -24,5 +24,12 @@ re-linearized after them anyway, so they need not be exact (docs/mincurv.md)."""
 DEFAULT_EARLY_STEP_M = 1.0
 """QPs after a step that moved the line by more than this are early (inexact); the first one after
 a smaller step, and all later ones, are solved to 1e-8."""
+DEFAULT_REUSE_SOLVER = False
+"""True: one Clarabel solver serves a call's later QPs with the same (or a few fewer) rows through
+its data update. Off: it saved ≤ 3 % CPU and moved Shanghai's line by up to 2.3 cm (docs/mincurv.md)."""
+DEFAULT_ACTIVE_GUESS = False
+"""True: an exact QP after an exact one is first solved as the equality QP of the last answer's
+active bounds (2 Clarabel iterations), kept if it is the full QP's optimum. Off: 6 % fewer
+Clarabel iterations but more solver builds, no CPU gain (docs/mincurv.md)."""
 _OK_STATUSES = {"Solved", "AlmostSolved"}
 _CVXPY_STATUS = {"optimal": "Solved", "optimal_inaccurate": "AlmostSolved"}

@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING
 from racebench.limits import MAX_HALF_WIDTH_M
 from racebench.options import Option
 from racebench.mincurv.defaults import (
-    BACKENDS, DEFAULT_EARLY_STEP_M, DEFAULT_EARLY_TOL, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO,
-    DEFAULT_QP_MAX_ITER, DEFAULT_SCREEN_M, DEFAULT_TOL_RADPM, DEFAULT_WEIGHTED,
+    BACKENDS, DEFAULT_ACTIVE_GUESS, DEFAULT_EARLY_STEP_M, DEFAULT_EARLY_TOL, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO,
+    DEFAULT_QP_MAX_ITER, DEFAULT_REUSE_SOLVER, DEFAULT_SCREEN_M, DEFAULT_TOL_RADPM, DEFAULT_WEIGHTED,
 )
 
 if TYPE_CHECKING:  # the solver (scipy, Clarabel) is imported by solve(), not with the options
@@ -31,6 +31,8 @@ OPTIONS: tuple[Option, ...] = (
     Option("screen_m", float, DEFAULT_SCREEN_M, "QPs after the first get only the bounds within this + the last step of the line [m], checked against the rest (0: all bounds; same optimum)", low=0, high=2 * MAX_HALF_WIDTH_M),
     Option("early_tol", float, DEFAULT_EARLY_TOL, "Clarabel's gap/feasibility tolerance for the first QP and those after a step larger than early_step_m (0: every QP at Clarabel's 1e-8, the old path)", low=0, high=1, high_open=True),
     Option("early_step_m", float, DEFAULT_EARLY_STEP_M, "QPs after a step of the line larger than this [m] are early (early_tol); later ones are solved to 1e-8", low=0, high=2 * MAX_HALF_WIDTH_M),
+    Option("reuse_solver", bool, DEFAULT_REUSE_SOLVER, "one Clarabel solver per call: later QPs with the same or a few fewer rows go through its data update (measured: no gain)"),
+    Option("active_guess", bool, DEFAULT_ACTIVE_GUESS, "exact QPs after an exact one: first try the last answer's active bounds as equalities, kept if it is the QP's optimum (measured: no gain)"),
 )
 """The options of the minimum-curvature line (``-o mincurv.<key>=<value>``)."""
 
@@ -50,6 +52,8 @@ class MinCurvOptions:
     screen_m: float = DEFAULT_SCREEN_M
     early_tol: float = DEFAULT_EARLY_TOL
     early_step_m: float = DEFAULT_EARLY_STEP_M
+    reuse_solver: bool = DEFAULT_REUSE_SOLVER
+    active_guess: bool = DEFAULT_ACTIVE_GUESS
 
     def solve(self, track: Track, vehicle_width_m: float) -> MinCurvResult:
         from racebench.mincurv.solve import min_curvature
@@ -59,7 +63,8 @@ class MinCurvOptions:
                              max_iterations=self.iterations, tol_radpm=self.tol_radpm,
                              backend=self.backend, qp_max_iter=self.qp_max_iter,
                              min_spacing_ratio=self.min_spacing_ratio, screen_m=self.screen_m,
-                             early_tol=self.early_tol, early_step_m=self.early_step_m)
+                             early_tol=self.early_tol, early_step_m=self.early_step_m,
+                             reuse_solver=self.reuse_solver, active_guess=self.active_guess)
 
     def metrics(self, res: MinCurvResult) -> dict[str, float]:
         """Scalars of a result for a results row."""

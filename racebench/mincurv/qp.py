@@ -185,16 +185,27 @@ class _Assembler:
 
 
 class _ClarabelQP:
-    """Clarabel's own API on sparse matrices; the pattern is built once per N, a solver per QP.
+    """Clarabel's own API on sparse matrices; the pattern is built once per N (per call).
 
     z = (α, M^x, M^y); min ½ zᵀPz + qᵀz with P = 2 JᵀJ (upper triangle), q = 2 Jᵀe;
     A's rows: x-equalities, y-equalities (zero cone), α ≤ ub, −α ≤ −lb (nonnegative cone).
-    A new Clarabel solver per QP: ``DefaultSolver.update`` would keep state from the data it was
-    built with (its equilibration), so a result would depend on what that solver saw before.
+
+    ``reuse``: a QP whose rows are among those of the last solver built in this object gets that
+    solver's rows and its numbers through ``DefaultSolver.update`` (same sparsity pattern, zeros
+    kept): no new equilibration, KKT ordering or symbolic factorization. The update keeps the
+    equilibration of the QP the solver was built for, so a result depends on the QPs before it,
+    but only on those of the same call: one object per ``min_curvature`` call, nothing kept
+    between calls, so the same call is bit-identical whatever ran before. ``reuse=False``: a new
+    solver per QP (the path before).
+
+    ``guess``: an exact QP after an exact one is first tried as the equality QP of the last
+    answer's active bounds (:meth:`_equality_guess`), kept when it satisfies the full QP's KKT
+    conditions. Both options are off by default: neither paid on the 21 TUM tracks
+    (docs/mincurv.md, ``benchmarks/mincurv_levers.py``).
     """
 
-    def __init__(self, n: int, qp_max_iter: int):
-        self.n, self.qp_max_iter = n, qp_max_iter
+    def __init__(self, n: int, qp_max_iter: int, reuse: bool = False, guess: bool = False):
+        self.n, self.qp_max_iter, self.reuse = n, qp_max_iter, reuse
         idx = np.arange(n)
         lo, up = (idx - 1) % n, (idx + 1) % n
         a_, mx, my = 0, n, 2 * n  # column offsets of α, M^x, M^y
@@ -213,13 +224,22 @@ class _ClarabelQP:
                 pr.append(np.minimum(r, c))
                 pc.append(np.maximum(r, c))
         self._p = _Assembler(np.concatenate(pr), np.concatenate(pc), (3 * n, 3 * n))
-        self.cones = [clarabel.ZeroConeT(2 * n), clarabel.NonnegativeConeT(2 * n)]
+        self._held = None
+        """(upper-bound rows, lower-bound rows, solver): the last solver built, for ``reuse``."""
         self.solves = 0
         """Clarabel solves so far (a screened QP may take more than one)."""
+        self.builds = 0
+        self.active = None
+        """(upper, lower) bounds active in the last answer (masks): the next exact QP's guess."""
+        self._active_exact = False
+        self.guess = guess
+        self.guesses = [0, 0]
+        """``guess``: equality QPs solved, and QPs they solved."""
+        """Clarabel solvers built so far (the other solves went through ``update``)."""
         self.timings_s = {"qp_assembly": 0.0, "clarabel_setup": 0.0, "clarabel_solve": 0.0}
         """Where a call's QP time goes, summed over its QPs: building P, q, A, b from the
         linearization; Clarabel's constructor (equilibration, KKT ordering and symbolic
-        factorization); its interior-point iterations."""
+        factorization) or its data update; its interior-point iterations."""
 
     def solve(self, qd: _QpData, screen: tuple[np.ndarray, float] | None = None, tol: float | None = None):
         """The QP's solution (α, M^x, M^y), Clarabel's status and its iterations (summed).
@@ -228,7 +248,8 @@ class _ClarabelQP:
         α_ref (the rest are far from active). A convex QP's optimum without some constraints that
         satisfies them all is the optimum with them, so the answer is checked against every
         dropped bound; those it crosses (and those within the margin of it) join, and the QP is
-        solved again (at most :data:`SCREEN_ROUNDS` times, then with all bounds).
+        solved again (at most :data:`SCREEN_ROUNDS` times, then with all bounds). With ``reuse``,
+        bounds kept by the held solver stay in (more bounds than needed: the same optimum).
         """
         n = self.n
         t0 = time.perf_counter()
@@ -247,17 +268,20 @@ class _ClarabelQP:
         q = np.bincount(self._vars.ravel(), weights=q_vals.ravel(), minlength=3 * n)
         q[:n] += qd.q_alpha
         b = np.concatenate([qd.rx, qd.ry, qd.ub, -qd.lb])
-        p_mat, a_mat = self._p.with_data(p_data), self._a.with_data(a_data)
+        a_mat = self._a.with_data(a_data)
         self.timings_s["qp_assembly"] += time.perf_counter() - t0
+        all_rows = np.ones(n, bool)
+        if self.guess and tol is None and self.active is not None and self._active_exact:
+            res = self._equality_guess(p_data, q, a_mat, b, qd)
+            if res is not None:
+                return res
         if screen is None:
-            return self._clarabel(p_mat, q, a_mat, b, self.cones, tol)
+            return self._clarabel(p_data, q, a_mat, b, all_rows, all_rows, tol)[:5]
         a_ref, margin = screen
         near_u, near_l = a_ref > qd.ub - margin, a_ref < qd.lb + margin
-        a_csr, iterations = a_mat.tocsr(), 0
+        iterations = 0
         for _ in range(SCREEN_ROUNDS):
-            rows = np.concatenate([np.arange(2 * n), 2 * n + np.flatnonzero(near_u), 3 * n + np.flatnonzero(near_l)])
-            cones = [clarabel.ZeroConeT(2 * n), clarabel.NonnegativeConeT(len(rows) - 2 * n)]
-            *sol, status, its = self._clarabel(p_mat, q, a_csr[rows].tocsc(), b[rows], cones, tol)
+            *sol, status, its, near_u, near_l = self._clarabel(p_data, q, a_mat, b, near_u, near_l, tol)
             iterations += its
             alpha = sol[0]
             crossed = (~near_u & (alpha > qd.ub)) | (~near_l & (alpha < qd.lb))
@@ -265,12 +289,29 @@ class _ClarabelQP:
                 return (*sol, status, iterations)
             near_u |= alpha > qd.ub - margin
             near_l |= alpha < qd.lb + margin
-        *sol, status, its = self._clarabel(p_mat, q, a_mat, b, self.cones, tol)
+        *sol, status, its, _, _ = self._clarabel(p_data, q, a_mat, b, all_rows, all_rows, tol)
         return (*sol, status, iterations + its)
 
-    def _clarabel(self, p_mat, q, a_mat, b, cones, tol=None):
+    def _clarabel(self, p_data, q, a_mat: sp.csc_matrix, b, near_u, near_l, tol=None):
+        """Solve with the spline rows and the bound rows where ``near_u`` / ``near_l``; returns
+        the solution, status, iterations and the bound rows Clarabel got (with ``reuse``: the held
+        solver's, when they include the requested ones)."""
+        n = self.n
         t1 = time.perf_counter()
-        solver = clarabel.DefaultSolver(p_mat, q, a_mat, b, cones, _settings(self.qp_max_iter, tol))
+        settings = _settings(self.qp_max_iter, tol)
+        held = self._held
+        if self.reuse and held is not None and self._fits(held, near_u, near_l):
+            near_u, near_l, solver = held
+            rows = self._rows(near_u, near_l)
+            sub = _row_subset(a_mat, rows)
+            solver.update(P=p_data, q=q, A=sub.data, b=b[rows], settings=settings)
+        else:
+            rows = self._rows(near_u, near_l)
+            sub = _row_subset(a_mat, rows)
+            cones = [clarabel.ZeroConeT(2 * n), clarabel.NonnegativeConeT(len(rows) - 2 * n)]
+            solver = clarabel.DefaultSolver(self._p.with_data(p_data), q, sub, b[rows], cones, settings)
+            self.builds += 1
+            self._held = (near_u.copy(), near_l.copy(), solver) if self.reuse else None
         t2 = time.perf_counter()
         sol = solver.solve()
         self.solves += 1
@@ -278,11 +319,94 @@ class _ClarabelQP:
         self.timings_s["clarabel_solve"] += time.perf_counter() - t2
         status = str(sol.status).split(".")[-1]
         x = np.asarray(sol.x)
+        # active bounds of the answer: slack below multiplier (interior-point identification)
+        sl, zl = np.asarray(sol.s)[2 * n:], np.asarray(sol.z)[2 * n:]
+        act = sl < zl
+        nu = int(near_u.sum())
+        au, al = np.zeros(n, bool), np.zeros(n, bool)
+        au[np.flatnonzero(near_u)[act[:nu]]] = True
+        al[np.flatnonzero(near_l)[act[nu:]]] = True
+        self.active, self._active_exact = (au, al), tol is None
+        return x[:n], x[n: 2 * n], x[2 * n:], status, int(sol.iterations), near_u.copy(), near_l.copy()
+
+    def _equality_guess(self, p_data, q, a_mat, b, qd):
+        """The QP's optimum from the last answer's active bounds held as equalities, or None.
+
+        An equality-constrained QP takes Clarabel 2–3 iterations instead of ~15 with the
+        inequalities. Its answer is the optimum of the QP with all bounds when it satisfies that
+        QP's KKT conditions: every other bound holds and the equalities' multipliers have an
+        inequality's sign (z ≥ 0). When it does not, bounds it crosses join and those with z < 0
+        leave (a primal–dual active-set step), at most :data:`GUESS_ROUNDS` times; if it is still
+        not the optimum (or far off), None: the QP is solved with its inequalities as usual.
+        """
         n = self.n
-        return x[:n], x[n: 2 * n], x[2 * n:], status, int(sol.iterations)
+        au, al = (m.copy() for m in self.active)
+        for _ in range(GUESS_ROUNDS):
+            t1 = time.perf_counter()
+            rows = self._rows(au, al)
+            solver = clarabel.DefaultSolver(self._p.with_data(p_data), q, _row_subset(a_mat, rows), b[rows],
+                                            [clarabel.ZeroConeT(len(rows))], _settings(self.qp_max_iter))
+            self.builds += 1
+            t2 = time.perf_counter()
+            sol = solver.solve()
+            self.solves += 1
+            self.guesses[0] += 1
+            self.timings_s["clarabel_setup"] += t2 - t1
+            self.timings_s["clarabel_solve"] += time.perf_counter() - t2
+            status = str(sol.status).split(".")[-1]
+            if status not in _OK_STATUSES:
+                return None
+            x = np.asarray(sol.x)
+            alpha, z = x[:n], np.asarray(sol.z)[2 * n:]
+            zu, zl = np.zeros(n), np.zeros(n)
+            nu = int(au.sum())
+            zu[au], zl[al] = z[:nu], z[nu:]
+            over_u, over_l = ~au & (alpha > qd.ub + GUESS_TOL_M), ~al & (alpha < qd.lb - GUESS_TOL_M)
+            neg_u, neg_l = au & (zu < -GUESS_TOL_Z), al & (zl < -GUESS_TOL_Z)
+            far = max(float(np.max(alpha - qd.ub)), float(np.max(qd.lb - alpha)))
+            if not (over_u.any() or over_l.any() or neg_u.any() or neg_l.any()):
+                self.guesses[1] += 1
+                self.active = (au, al)
+                return alpha, x[n: 2 * n], x[2 * n:], status, int(sol.iterations)
+            if far > GUESS_FAR_M or int(over_u.sum() + over_l.sum()) > GUESS_MAX_JOIN:
+                return None
+            if over_u.any() or over_l.any():  # first feasibility: the crossed bounds join
+                au, al = au | over_u, al | over_l
+            else:  # then optimality: bounds pulling the wrong way leave
+                au, al = au & ~neg_u, al & ~neg_l
+        return None
+
+    def _fits(self, held, near_u, near_l) -> bool:
+        """Whether the held solver's bound rows include the requested ones and are not many more
+        (:data:`REUSE_ROWS_RATIO`: each extra bound row costs interior-point work)."""
+        if (near_u & ~held[0]).any() or (near_l & ~held[1]).any():
+            return False
+        extra = int(held[0].sum() + held[1].sum()) - int(near_u.sum() + near_l.sum())
+        return extra <= REUSE_ROWS_RATIO * self.n
+
+    def _rows(self, near_u, near_l) -> np.ndarray:
+        """A's rows: the 2N spline rows, then the upper and lower bound rows kept."""
+        n = self.n
+        return np.concatenate([np.arange(2 * n), 2 * n + np.flatnonzero(near_u), 3 * n + np.flatnonzero(near_l)])
+
+
+def _row_subset(a_mat: sp.csc_matrix, rows: np.ndarray) -> sp.csc_matrix:
+    """A's rows ``rows`` (sorted) as CSC, its stored zeros kept: the same pattern for the same rows."""
+    if len(rows) == a_mat.shape[0]:
+        return a_mat
+    return a_mat.tocsr()[rows].tocsc()
 
 
 SCREEN_ROUNDS = 3
+"""Screened solves of one QP before it is solved with all bounds (docs/mincurv.md)."""
+REUSE_ROWS_RATIO = 0.3
+"""``reuse``: the held solver serves a QP whose bounds it includes with at most this × N more
+bound rows (extra rows cost interior-point iterations; docs/mincurv.md)."""
+GUESS_TOL_Z, GUESS_TOL_M = 1e-9, 1e-9
+"""``active_guess``: the sign (multipliers ≥ −GUESS_TOL_Z) and bound (±GUESS_TOL_M m) checks."""
+GUESS_ROUNDS, GUESS_FAR_M, GUESS_MAX_JOIN = 2, 0.1, 8
+"""``active_guess``: equality QPs per QP at most; give up when the answer crosses a bound by more
+than GUESS_FAR_M m or more than GUESS_MAX_JOIN bounds would join."""
 """Screened solves of one QP before it is solved with all bounds (docs/mincurv.md)."""
 
 
@@ -386,13 +510,13 @@ _CACHE: OrderedDict[tuple[str, int, int], object] = OrderedDict()
 _CACHE_SIZE = 8
 
 
-def _qp_for(backend: str, n: int, qp_max_iter: int):
+def _qp_for(backend: str, n: int, qp_max_iter: int, reuse: bool = False, guess: bool = False):
     """The QP for (backend, N). Clarabel: built per call (keeping its sparsity pattern between
     calls saved 3 %, within the noise; reusing a solver through ``update`` saved nothing and made
     results depend on what ran before: docs/mincurv.md). cvxpy: the compiled DPP problem is
     kept per N (structure only, no solver state), since compiling costs more than a solve."""
     if backend == "clarabel":
-        return _ClarabelQP(n, qp_max_iter)
+        return _ClarabelQP(n, qp_max_iter, reuse, guess)
     key = (backend, n, qp_max_iter)
     qp = _CACHE.get(key)
     if qp is None:

@@ -11,7 +11,7 @@ from racebench.errors import InputError
 from racebench.track import Track
 from racebench.mincurv.defaults import (
     BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM,
-    DEFAULT_EARLY_STEP_M, DEFAULT_EARLY_TOL, DEFAULT_SCREEN_M, DEFAULT_WEIGHTED, _OK_STATUSES,
+    DEFAULT_ACTIVE_GUESS, DEFAULT_EARLY_STEP_M, DEFAULT_EARLY_TOL, DEFAULT_REUSE_SOLVER, DEFAULT_SCREEN_M, DEFAULT_WEIGHTED, _OK_STATUSES,
 )
 from racebench.mincurv.geometry import (
     Linearization, _points, _weights, frame_bounds, line_cost, linearize, offset_bounds, simpson_weights,
@@ -72,6 +72,8 @@ def min_curvature(
     screen_m: float = DEFAULT_SCREEN_M,
     early_tol: float = DEFAULT_EARLY_TOL,
     early_step_m: float = DEFAULT_EARLY_STEP_M,
+    reuse_solver: bool = DEFAULT_REUSE_SOLVER,
+    active_guess: bool = DEFAULT_ACTIVE_GUESS,
 ) -> MinCurvResult:
     """The minimum-curvature line on ``track`` for a vehicle ``width_m`` wide.
 
@@ -94,8 +96,10 @@ def min_curvature(
     > 0 (Clarabel backend, exact linearization): the first QP, and those after a step that moved the line by more
     than ``early_step_m``, are solved to this gap and feasibility tolerance instead of Clarabel's
     1e-8 (~20 % fewer interior-point iterations); all later QPs (and the last one allowed) are
-    solved to 1e-8, and an inexact QP never ends the IQP (0: every QP at 1e-8, the path before this option). The same
-    inputs give bit-identical results whatever ran before.
+    solved to 1e-8, and an inexact QP never ends the IQP (0: every QP at 1e-8, the path before this option).
+    ``reuse_solver`` and ``active_guess`` (Clarabel backend, both off: measured, no gain; see
+    :class:`~racebench.mincurv.qp._ClarabelQP`) keep a Clarabel solver, or the last answer's active
+    bounds, between the QPs of one call. The same inputs give bit-identical results whatever ran before.
     """
     if backend not in BACKENDS:
         raise InputError(f"unknown minimum-curvature backend '{backend}' (known: {', '.join(BACKENDS)})")
@@ -127,12 +131,12 @@ def min_curvature(
     alpha = np.zeros(n)
     lin, cost = _true_cost(track, alpha, weighted)
     t0 = time.perf_counter()
-    qp = _qp_for(backend, n, int(qp_max_iter))
+    qp = _qp_for(backend, n, int(qp_max_iter), bool(reuse_solver), bool(active_guess))
     timings = {"setup": time.perf_counter() - t0, "jacobian": 0.0, "step_control": 0.0, "qp": 0.0}
     history: list[dict[str, float]] = [
         {"iteration": 0, "objective": cost, "dkappa_max_radpm": float("nan"),
          "lin_error_radpm": float("nan"), "qp_s": 0.0, "qp_iterations": 0, "step": 0.0, "qp_solves": 0,
-         "qp_tol": 0.0}
+         "qp_tol": 0.0, "qp_builds": 0}
     ]
     converged, status, k, stop, last_step = False, "", 0, "iteration cap", 0.0
     exact = linearization == "exact"
@@ -141,7 +145,7 @@ def min_curvature(
         t0 = time.perf_counter()
         qd = _qp_data(track, lin, alpha, lb, ub, weighted, exact=exact)
         timings["jacobian"] += time.perf_counter() - t0
-        t0, solves = time.perf_counter(), getattr(qp, "solves", 0)
+        t0, solves, builds = time.perf_counter(), getattr(qp, "solves", 0), getattr(qp, "builds", 0)
         # after the first QP: the bounds within screen_m + the last step of the line (Clarabel)
         screen = (alpha, screen_m + last_step) if k > 1 and screen_m > 0 and backend == "clarabel" else None
         # inexact QPs while the line still moves by metres: it is re-linearized anyway (Clarabel)
@@ -182,7 +186,7 @@ def min_curvature(
             "dkappa_max_radpm": dkappa_step if accepted else dkappa,
             "lin_error_radpm": lin_error, "qp_s": dt, "qp_iterations": qp_iters,
             "step": step if accepted else 0.0, "qp_solves": getattr(qp, "solves", solves + 1) - solves,
-            "qp_tol": tol or 0.0,
+            "qp_tol": tol or 0.0, "qp_builds": getattr(qp, "builds", builds + 1) - builds,
         })
         if loose and (not accepted or dkappa_step < tol_radpm):
             tight = True  # an inexact QP neither stops nor ends the IQP: the next QP is exact
