@@ -36,7 +36,9 @@ get only the bounds near the line (``screen_m``) and are solved again if the ans
 dropped one, so each answer is that of the QP with all bounds. While the line still moves by
 metres the QPs are solved loosely (``early_tol``: it is re-linearized anyway); the later ones,
 which decide where the IQP stops, to Clarabel's full tolerance. No solver state is kept
-between QPs or calls: the same inputs give bit-identical results whatever ran before. A cvxpy
+between QPs or calls (the opt-in ``reuse_solver`` and ``active_guess`` keep a solver or an active
+set between the QPs of one call only): the same inputs give bit-identical results whatever ran
+before. A cvxpy
 formulation of the same QP (parameters, DPP: compiled once per N) is ``backend="cvxpy"``.
 """
 
