@@ -1,0 +1,1 @@
+"""Tests of the example plugin packages under examples/."""

@@ -1,0 +1,1 @@
+"""Tests of examples/racebench-tumref (the reference itself only where $RACEBENCH_TUMREF_DIR names a checkout)."""
