@@ -12,8 +12,9 @@ from racebench.options import Option, resolve
 from racebench.types import RESULTS_FOLDER, seed_line
 
 REGISTRY = load_registry()
-FAST = {"mintime": {"step_m": "25", "verify": "false"}}
-"""Settings that keep a solver's contract run short (coarse grids); every other solver runs at its defaults."""
+FAST = {"mintime": {"step_m": "25", "verify": "false"}, "tumref": {"step_m": "12"}}
+"""Settings that keep a solver's contract run short (coarse grids); every other solver runs at its defaults.
+``tumref`` (examples/racebench-tumref, where installed and its checkout configured) runs the reference itself."""
 
 
 @pytest.fixture(scope="module")

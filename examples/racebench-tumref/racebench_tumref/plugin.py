@@ -64,12 +64,14 @@ class TumRefSolver:
         found = checkout.locate(options)
         base = read_ini(found.ini)
         pars = vehicle_pars(base, vehicle)
-        changed = differences(base, pars)
+        metrics = {"vehicle_changes_ini": float(len(differences(base, pars)))}
         step_m = options["step_m"] or float(base["stepsize_opts"]["stepsize_reg"])
-        pars["stepsize_opts"].update(stepsize_reg=step_m, stepsize_prep=min(float(base["stepsize_opts"]["stepsize_prep"]), step_m))
+        prep_m = min(float(base["stepsize_opts"]["stepsize_prep"]), step_m)
+        pars["stepsize_opts"].update(stepsize_reg=step_m, stepsize_prep=prep_m)
+        metrics["step_m"] = step_m
         with tempfile.TemporaryDirectory(prefix="tumref-") as tmp:
             job = Path(tmp)
-            write_track_csv(seed.track, job / "track.csv", pars["stepsize_opts"]["stepsize_prep"])
+            write_track_csv(seed.track, job / "track.csv", prep_m)
             np.save(job / "seed.npy", seed.xy)
             (job / "job.json").write_text(json.dumps({
                 "ref_dir": str(found.reference), "tph_dir": str(found.tph) if found.tph else "",
@@ -77,25 +79,31 @@ class TumRefSolver:
             returncode, log = _run_child(job, options["timeout_s"])
             record = json.loads((job / "result.json").read_text()) if (job / "result.json").is_file() else {}
             arrays = dict(np.load(job / "result.npz")) if (job / "result.npz").is_file() else None
-        timings = {"total": time.perf_counter() - t0, **{k: record[f"{k}_s"] for k in ("prep", "build") if f"{k}_s" in record}}
-        stats = record.get("stats", {})
-        if "t_wall_total" in stats:
-            timings["ipopt"] = float(stats["t_wall_total"])
-        metrics = {"step_m": step_m, "vehicle_changes_ini": float(len(changed)),
-                   **{k: float(v) for k, v in record.get("seed", {}).items()}}
-        common = dict(solver_status=str(stats.get("return_status", "")), timings_s=timings,
-                      iterations=int(stats["iter_count"]) if "iter_count" in stats else None,
-                      history=record.get("history", []))
-        if returncode == "timeout":
-            return SolverResult(raceline=None, status="failed", metrics=metrics, **{**common, "solver_status": "timeout"},
-                                message=f"the reference ran past tumref.timeout_s = {options['timeout_s']:g} s")
-        if arrays is None or common["solver_status"] != SUCCESS:
-            return SolverResult(raceline=None, status="failed", metrics=metrics, **common,
-                                message=_failure(common["solver_status"], returncode, log))
-        line = line_on_track(seed.track, arrays, record["lap_time_s"])
-        metrics.update(intervals=float(record["intervals"]), reference_length_m=record["intervals"] * step_m,
-                       lap_time_on_grid_s=lap_time_from_speed(line.ds_m, line.v_mps))
-        return SolverResult(raceline=line, metrics=metrics, **common)
+        result = _result(seed.track, record, arrays, returncode, log, options)
+        result.metrics = {**metrics, **result.metrics}
+        result.timings_s["total"] = time.perf_counter() - t0
+        return result
+
+
+def _result(track: Track, record: dict, arrays: dict | None, returncode, log: str, options: dict) -> SolverResult:
+    """The run's result from what the child left: its statistics, and its line where it has one."""
+    stats = record.get("stats", {})
+    timings = {k: record[f"{k}_s"] for k in ("prep", "build") if f"{k}_s" in record}
+    if "t_wall_total" in stats:
+        timings["ipopt"] = float(stats["t_wall_total"])
+    common = dict(solver_status=str(stats.get("return_status", "")), timings_s=timings,
+                  iterations=int(stats["iter_count"]) if "iter_count" in stats else None,
+                  history=record.get("history", []), metrics={k: float(v) for k, v in record.get("seed", {}).items()})
+    if returncode == "timeout":
+        return SolverResult(raceline=None, status="failed", **{**common, "solver_status": "timeout"},
+                            message=f"the reference ran past tumref.timeout_s = {options['timeout_s']:g} s")
+    if arrays is None or common["solver_status"] != SUCCESS:
+        return SolverResult(raceline=None, status="failed", **common,
+                            message=_failure(common["solver_status"], returncode, log))
+    line = line_on_track(track, arrays, record["lap_time_s"])
+    common["metrics"].update(intervals=float(record["intervals"]), reference_length_m=record["intervals"] * record["step_m"],
+                             lap_time_on_grid_s=lap_time_from_speed(line.ds_m, line.v_mps))
+    return SolverResult(raceline=line, **common)
 
 
 def _run_child(job: Path, timeout_s: float) -> tuple[int | str, str]:

@@ -27,10 +27,16 @@ def reference_dir() -> Path:
 
 
 @pytest.fixture
-def bench_env(reference_dir) -> dict:
+def plugin_env() -> dict:
     """The environment for a ``bench`` process that has the plugin: the package on PYTHONPATH,
     and named in $RACEBENCH_PLUGINS where it is not installed (no entry point to find it)."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (str(PACKAGE_ROOT), os.environ.get("PYTHONPATH", "")) if p))
     if not any(ep.name == "tumref" for ep in entry_points(group="racebench")):
         env["RACEBENCH_PLUGINS"] = "racebench_tumref.plugin"
     return env
+
+
+@pytest.fixture
+def bench_env(reference_dir, plugin_env) -> dict:
+    """:func:`plugin_env` where a reference checkout is configured (skipped elsewhere)."""
+    return plugin_env

@@ -70,3 +70,24 @@ def test_the_reference_on_the_hairpin_beside_mintime(bench_env, tmp_path):
     report = subprocess.run([sys.executable, "-m", "racebench.harness.cli", "report", str(tmp_path / "t"), "--no-plots"],
                             env=env, capture_output=True, text=True)
     assert report.returncode == 0, report.stderr[-2000:]
+
+
+def test_a_reference_past_its_time_limit_is_a_failed_row(bench_env, tmp_path):
+    """A run the reference does not finish is a row with its status; the batch exits 1, no traceback."""
+    run = subprocess.run([sys.executable, "-m", "racebench.harness.cli", "run", "--init", "cl", "--solver", "tumref",
+                          "-o", "tumref.timeout_s=2", "--track", "builtin:hairpin", "--vehicle", "tum-racecar",
+                          "--step", "12", "--out", str(tmp_path), "--name", "t"], env=bench_env, capture_output=True, text=True)
+    assert run.returncode == 1 and "Traceback" not in run.stdout + run.stderr
+    row = pd.read_parquet(tmp_path / "t" / "results.parquet").iloc[0]
+    assert (row.status, row.solver_status) == ("failed", "timeout")
+    assert "tumref.timeout_s = 2 s" in row.message
+
+
+def test_a_wrong_checkout_variable_is_one_error_line_before_any_run(plugin_env, tmp_path):
+    env = dict(plugin_env, RACEBENCH_TUMREF_DIR=str(tmp_path))
+    run = subprocess.run([sys.executable, "-m", "racebench.harness.cli", "run", "--init", "cl", "--solver", "tumref",
+                          "--track", "builtin:hairpin", "--out", str(tmp_path / "out")], env=env, capture_output=True, text=True)
+    assert run.returncode == 2 and not (tmp_path / "out").exists()
+    assert run.stderr.strip().splitlines() == [
+        f"error: tumref: $RACEBENCH_TUMREF_DIR='{tmp_path}' has no opt_mintime_traj/src/opt_mintime.py: "
+        "it must name a checkout of TUMFTM/global_racetrajectory_optimization"]
