@@ -112,9 +112,22 @@ def seed_on_reference(reftrack: np.ndarray, normvec: np.ndarray, h_m: float, see
     return n, xi
 
 
+def geometry_seed(reftrack: np.ndarray, normvec: np.ndarray, pars: dict, seed_xy: np.ndarray, casadi):
+    """``x0, lbx, ubx → (seeded x0, what was set)``: the seed line's n and ξ on the reference's grid."""
+    n_m, xi_rad = seed_on_reference(reftrack, normvec, pars["stepsize_opts"]["stepsize_reg"], seed_xy)
+    n_max_m = reftrack[:, 3] - pars["optim_opts"]["width_opt"] / 2
+    tau = np.asarray(casadi.collocation_points(3, "legendre"), float)
+    largest = {"seed_n_max_m": float(np.abs(n_m).max()), "seed_xi_max_rad": float(np.abs(xi_rad).max())}
+
+    def seed(x0, lbx, ubx):
+        x0, info = seeded_x0(x0, lbx, ubx, tau, n_m, xi_rad, n_max_m)
+        return x0, {**info, **largest}
+    return seed
+
+
 def main(job_dir: Path) -> None:
     job = json.loads((job_dir / "job.json").read_text())
-    record: dict = {"_t_build": time.perf_counter()}
+    record: dict = {}
     out = job_dir / "result.json"
 
     def write():
@@ -136,12 +149,7 @@ def main(job_dir: Path) -> None:
         debug=True, min_width=None)
     record["prep_s"] = time.perf_counter() - t0
     h_m = pars["stepsize_opts"]["stepsize_reg"]
-    seed = None
-    if job["seed"] == "geometry":
-        n_m, xi_rad = seed_on_reference(reftrack, normvec, h_m, np.load(job_dir / "seed.npy"))
-        n_max_m = reftrack[:, 3] - pars["optim_opts"]["width_opt"] / 2
-        tau = np.asarray(casadi.collocation_points(3, "legendre"), float)
-        seed = lambda x0, lbx, ubx: seeded_x0(x0, lbx, ubx, tau, n_m, xi_rad, n_max_m)  # noqa: E731
+    seed = geometry_seed(reftrack, normvec, pars, np.load(job_dir / "seed.npy"), casadi) if job["seed"] == "geometry" else None
     module = sys.modules[REFERENCE_MODULE]
     module.ca = CasadiView(casadi, lambda *a, **k: SeededSolver(casadi.nlpsol(*a, **k), seed, record, write))
     export = job_dir / "export"
@@ -157,6 +165,7 @@ def main(job_dir: Path) -> None:
         return
     states = np.loadtxt(export / "states.csv", delimiter=";")
     record["lap_time_s"] = float(states[-1, 1])
+    # opt_mintime returns alpha = -n: the offset along its normals, which point right
     np.savez(job_dir / "result.npz", reftrack=reftrack, normvec=normvec, n_m=-np.asarray(alpha_m, float),
              v_mps=np.asarray(v_mps, float), ax_mps2=np.loadtxt(export / "accelerations.csv", delimiter=";")[:-1, 2])
     record["step_m"] = float(h_m)
