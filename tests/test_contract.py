@@ -3,6 +3,8 @@
 Like benchopt's tests of every installed solver: a new plugin is tested by installing it.
 """
 
+import os
+
 import numpy as np
 import pytest
 
@@ -15,6 +17,8 @@ REGISTRY = load_registry()
 FAST = {"mintime": {"step_m": "25", "verify": "false"}, "tumref": {"step_m": "12"}}
 """Settings that keep a solver's contract run short (coarse grids); every other solver runs at its defaults.
 ``tumref`` (examples/racebench-tumref, where installed and its checkout configured) runs the reference itself."""
+NEEDS_CHECKOUT = {"tumref": "RACEBENCH_TUMREF_DIR"}
+"""Solvers that drive an outside checkout: their contract run needs it configured (installed alone they are skipped)."""
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +58,8 @@ def test_solver_contract(name, small_track):
     f1 = REGISTRY.vehicles["f1"]
     reason = solver.skip_reason(small_track, f1, "cl")
     assert reason is None or (isinstance(reason, str) and reason)
+    if name in NEEDS_CHECKOUT and not os.environ.get(NEEDS_CHECKOUT[name]):
+        pytest.skip(f"{name} runs a user's own checkout: set ${NEEDS_CHECKOUT[name]}")
     if reason is None:
         result = solver.solve(Raceline(small_track, np.zeros(small_track.n_points)), f1,
                               resolve(solver, FAST.get(name, {})))
