@@ -2,15 +2,16 @@
 
     python benchmarks/warm_starts.py [--track Spielberg] [--step 3] [--coarse 6,12]
                                      [--cla 4.5:6.5:0.25] [--parts coarse,sweep,floor]
+                                     [--primal-too]
 
 ``f1`` car, TUM database, the solver as ``bench run`` calls it (``solve_mintime``, verify off).
 Prints one Markdown table per part, with the machine and the load average beside it:
 
 - **floor**: a cold solve, then the same problem warm-started from its own stored solution
   (mapped through :mod:`racebench.mintime.warm` like any other source);
-- **coarse**: a cold fine solve against ``coarse_step_m`` = each of ``--coarse`` (the coarse
-  solution's primal values, μ₀ = bound push = 1e-3; the row with its multipliers in
-  docs/seeds.md was measured with this script at commit 9d8feb7, before they were dropped);
+- **coarse**: a cold fine solve against ``coarse_step_m`` = each of ``--coarse``, the coarse
+  solution handed on with its multipliers (``regrid_multipliers``, the default: IPOPT's warm
+  start at μ₀ = 1e-4) and, with ``--primal-too``, its primal values only (μ₀ = bound push = 1e-3);
 - **sweep**: c_l·A over ``--cla`` (front/rear balance kept): every point cold, then the chain —
   the first point cold, each further one warm-started from its finished neighbour. Each lap is
   compared with its own cold solve.
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -79,18 +81,20 @@ def floor(track, car, step_m: float) -> list[str]:
             f"| warm from its own stored solution | {warm.solution.iterations} | {t_warm:.1f} | {warm.solution.lap_time_s:.4f} |"]
 
 
-def coarse_part(track, car, step_m: float, coarse_steps: list[float]) -> list[str]:
+def coarse_part(track, car, step_m: float, coarse_steps: list[float], primal_too: bool = False) -> list[str]:
     line = Raceline(track, np.zeros(track.n_points))
     cold, t_cold = timed(lambda: solve_mintime(line, car, config(car, step_m)))
     rows = ["| solve | coarse iterations | fine iterations | wall [s] | × cold | lap [s] | θ₀ | μ₀ |",
             "|---|---|---|---|---|---|---|---|",
             f"| cold {step_m:g} m | | {cold.solution.iterations} | {t_cold:.1f} | 1.00 | {cold.solution.lap_time_s:.4f} | "
             f"{cold.initial_violation:.2g} | {cold.start_mu_init:g} |"]
-    for c in coarse_steps:
-        run, t = timed(lambda: solve_mintime(line, car, config(car, step_m, coarse_step_m=c)))
-        rows.append(f"| coarse {c:g} m → {step_m:g} m | {run.coarse.iterations} | "
+    variants = [("with multipliers", True)] + ([("primal only", False)] if primal_too else [])
+    for c, (label, mult) in ((c, v) for c in coarse_steps for v in variants):
+        run, t = timed(lambda: solve_mintime(line, car, config(car, step_m, coarse_step_m=c, regrid_multipliers=mult)))
+        rows.append(f"| coarse {c:g} m → {step_m:g} m, {label} | {run.coarse.iterations} | "
                     f"{run.solution.iterations} | {t:.1f} | {t / t_cold:.2f} | {run.solution.lap_time_s:.4f} | "
                     f"{run.initial_violation:.2g} | {run.start_mu_init:g} |")
+        print(rows[-1], f"({load()})", file=sys.stderr, flush=True)
     return rows
 
 
@@ -131,6 +135,7 @@ def main() -> None:
     ap.add_argument("--coarse", default="6,12")
     ap.add_argument("--cla", default="4.5:6.5:0.25")
     ap.add_argument("--parts", default="floor,coarse,sweep")
+    ap.add_argument("--primal-too", action="store_true", help="coarse: also hand on the primal values only")
     args = ap.parse_args()
     car = load_vehicle(VEHICLES / "f1.toml")
     track = TumTracks().load(args.track, args.step)
@@ -140,7 +145,7 @@ def main() -> None:
     if "floor" in parts:
         print("\n".join(floor(track, car, args.step)), f"\n({load()})\n", flush=True)
     if "coarse" in parts:
-        print("\n".join(coarse_part(track, car, args.step, [float(c) for c in args.coarse.split(",")])),
+        print("\n".join(coarse_part(track, car, args.step, [float(c) for c in args.coarse.split(",")], args.primal_too)),
               f"\n({load()})\n", flush=True)
     if "sweep" in parts:
         print("\n".join(sweep_part(track, car, args.step, parse_range(args.cla))), f"\n({load()})\n", flush=True)

@@ -71,8 +71,9 @@ OPTIONS: tuple[Option, ...] = (
     Option("penalty_steer", float, 10.0, "weight of Σ(Δδ)² [1/rad²] (control-rate smoothing)", low=0),
     Option("penalty_force", float, 0.01, "weight of Σ(ΔF/(m·g))² (control-rate smoothing of drive+brake force)", low=0),
     Option("v_guess_mps", float, None, "constant speed of the geometry seed [m/s] (default min(20, v_max/2))", low=0, low_open=True),
-    Option("warm_mu_init", float, 1e-3, "IPOPT mu_init of the fine solve after a coarse pass (and of a warm start without multipliers)", low=0, low_open=True),
-    Option("warm_bound_push", float, 1e-3, "IPOPT bound_push/bound_frac of the fine solve after a coarse pass (and of a warm start without multipliers)", low=0, low_open=True),
+    Option("regrid_multipliers", bool, True, "hand the multipliers on across a change of grid too (after coarse_step_m, and warm from a solution of another step): costate rows as they are, point constraints and bounds scaled with the interval length; IPOPT's warm start at mu_init = pushes = 1e-4 (docs/seeds.md); false: the primal values only"),
+    Option("warm_mu_init", float, 1e-3, "IPOPT mu_init of a start from primal values only: the fine solve after a coarse pass with regrid_multipliers=false, a warm start without multipliers", low=0, low_open=True),
+    Option("warm_bound_push", float, 1e-3, "IPOPT bound_push/bound_frac of a start from primal values only (as warm_mu_init)", low=0, low_open=True),
     Option("verify", bool, True, "re-evaluate the solution's constraints on a 10× finer grid and record the violations"),
     Option("progress", int, 0, "show IPOPT's iterations as they run (0 = off): on a terminal in place on the progress line, else a line every N iterations; display only, the run key and results do not change", low=0, display=True),
     Option("ipopt.*", str, None, "any IPOPT option, passed through (numbers converted; name and value checked against IPOPT's own option list before the first run)", check=_check_ipopt),
@@ -113,6 +114,7 @@ class MintimeConfig:
     penalty_force: float = 0.01
     v_guess_mps: float = 20.0
     verify: bool = True
+    regrid_multipliers: bool = True
     warm_mu_init: float = 1e-3
     warm_bound_push: float = 1e-3
     progress: int = 0

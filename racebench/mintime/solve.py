@@ -98,7 +98,7 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
     """Solve on ``cfg.step_m`` from ``guess`` (a stored solution, mapped onto this grid and car:
     :mod:`racebench.mintime.warm`) or from ``seed`` (through a coarse pass when
     ``cfg.coarse_step_m``, whose solution then seeds the fine solve the same way: another grid,
-    so its primal values only); ``on_iteration`` is told of every IPOPT iteration of every pass (display only)."""
+    its multipliers mapped kind by kind unless ``regrid_multipliers`` is off); ``on_iteration`` is told of every IPOPT iteration of every pass (display only)."""
     timings = {"build": 0.0, "compile": 0.0, "seed": 0.0, "ipopt": 0.0, "function_evals": 0.0}
     coarse_sol = None
     source = guess
@@ -131,8 +131,8 @@ def solve_mintime(seed: Raceline, vehicle: Vehicle, cfg: MintimeConfig,
         point = warm_point(source, tr)
         w0, lam_x0, lam_g0 = point.w, point.lam_x, point.lam_g
         violation = tr.violation(w0)
-        start = warm_start(violation, point.lam_x is not None, cfg.ipopt)
-        if start is None:  # no multipliers (another grid) or too far off: its primal values, a moderate start
+        start = warm_start(violation, point.lam_x is not None, cfg.ipopt, point.regridded)
+        if start is None:  # no multipliers (regrid_multipliers off) or too far off: its primal values, a moderate start
             lam_x0 = lam_g0 = None
             start = barrier_start(min(violation, CONSISTENT), cfg)
     else:

@@ -8,7 +8,8 @@ import pytest
 from racebench.mintime.config import parse_options
 from racebench.mintime.nlp import Transcription
 from racebench.mintime.solve import solve_mintime, solver_track
-from racebench.mintime.warm import _resample, mismatch, stored_solution, warm_point, warm_start
+from racebench.mintime.warm import (REGRID_FAR, REGRID_MU, _resample, costate_rows, mismatch, regrid_multipliers,
+                                    rows_per_interval, stored_solution, warm_point, warm_start)
 from racebench.plugins.tracks.builtin import BuiltinTracks
 from racebench.raceline import Raceline
 from racebench.solution import StoredSolution
@@ -59,8 +60,16 @@ def test_a_solution_mapped_to_a_finer_grid_and_another_car_stays_inside_the_boun
     fine = solver_track(hairpin, STEP_M / 2)
     tr = Transcription(fine, other, parse_options({"step_m": str(STEP_M / 2)}, other))
     point = warm_point(stored, tr)
-    assert point.w.shape == (tr.n_vars,) and point.lam_x is None and point.lam_g is None  # another grid: primal only
+    assert point.w.shape == (tr.n_vars,) and point.regridded
     assert np.all(point.w >= tr.lbx) and np.all(point.w <= tr.ubx)
+    # the multipliers come along, of the finer NLP's sizes, with the signs its KKT conditions
+    # allow (lam ≥ 0 on an upper bound only, ≤ 0 on a lower one; 0 where nothing is bounded)
+    assert point.lam_x.shape == (tr.n_vars,) and point.lam_g.shape == tr.lbg.shape
+    assert np.all(point.lam_x[np.isinf(tr.lbx) & np.isinf(tr.ubx)] == 0.0)
+    assert np.all(point.lam_g[np.isinf(tr.lbg)] >= -1e-8) and np.all(point.lam_g[np.isinf(tr.ubg)] <= 1e-8)
+    assert np.all(point.lam_x[np.isinf(tr.lbx)] >= -1e-8) and np.all(point.lam_x[np.isinf(tr.ubx)] <= 1e-8)
+    off = Transcription(fine, other, parse_options({"step_m": str(STEP_M / 2), "regrid_multipliers": "false"}, other))
+    assert warm_point(stored, off).lam_x is None and warm_point(stored, off).lam_g is None
     x, u, _xc = tr.unpack(point.w)
     assert x[:, 0].max() <= 70.0 + 1e-9 and np.abs(u[:, 0]).max() <= 0.2 + 1e-12
     assert np.abs(x[:, 3]).max() <= 6.0 - 2.0 + 1e-9  # half width 6 m less half the car's 4 m
@@ -87,6 +96,9 @@ def test_the_start_follows_the_points_violation():
     assert warm_start(3.0, True, {})["warm_start_init_point"] == "yes"
     assert warm_start(50.0, True, {}) is None and warm_start(1e-5, False, {}) is None
     assert warm_start(1e-5, True, {"mu_init": 0.01})["mu_init"] == 0.01  # ipopt.* wins
+    # from another grid: one barrier start up to REGRID_FAR, then the primal values only
+    assert warm_start(0.9, True, {}, regridded=True)["mu_init"] == REGRID_MU == 1e-4
+    assert warm_start(REGRID_FAR * 1.5, True, {}, regridded=True) is None
 
 
 def test_a_coarse_solution_maps_linear_fields_exactly_onto_a_finer_grid():
@@ -107,3 +119,36 @@ def test_a_coarse_solution_maps_linear_fields_exactly_onto_a_finer_grid():
     away = np.min(np.abs(mid[:, None] - kinks[None, :]), axis=1) > 1 / n_coarse
     assert np.allclose(mapped[away, 1], 2 * tri(mid[away]), atol=1e-9)
     assert np.array_equal(_resample(values, np.array([0.0, 0.5]), n_coarse, n_coarse), values)
+
+
+def _fit_and_total(mapped, own):
+    """(best factor from mapped onto own, Σ own / Σ mapped)."""
+    m, t = mapped.ravel(), own.ravel()
+    return m @ t / (m @ m), t.sum() / m.sum()
+
+
+def test_multipliers_mapped_from_a_coarser_grid_match_the_fine_optimums_own_kind_by_kind(hairpin, f1, optimum):
+    """The known answer: the 15 m optimum's own multipliers. A 30 m optimum's, mapped: the
+    costate rows as they are (fit ≈ 1), the point constraints scaled by h_new / h_old = ½, so
+    each kind's total along the lap is kept (without the scaling it would be twice the fine one)."""
+    fine, _stored = optimum
+    tr = fine.transcription
+    cfg = parse_options({"step_m": str(2 * STEP_M), "verify": "false"}, f1)
+    coarse = solve_mintime(Raceline(hairpin, np.zeros(hairpin.n_points)), f1, cfg)
+    assert coarse.solution.success and coarse.transcription.grid.h_m / tr.grid.h_m == pytest.approx(2.0, rel=0.01)
+    lam_x, lam_g = regrid_multipliers(stored_solution(coarse.transcription, coarse.solution, ""), tr)
+    n, rows = tr.grid.n, rows_per_interval(tr)
+    own, mapped = fine.solution.lam_g[:n * rows].reshape(n, rows), lam_g[:n * rows].reshape(n, rows)
+    kinds = tr.row_kinds()[:rows]
+    for state in (0, 4):  # the costate of v and of ξ: collocation and continuity rows
+        sel = costate_rows(tr) & (np.arange(rows) % 5 == state)
+        fit, _total = _fit_and_total(mapped[:, sel], own[:, sel])
+        err = np.linalg.norm(mapped[:, sel] - own[:, sel]) / np.linalg.norm(own[:, sel])
+        assert fit == pytest.approx(1.0, abs=0.1) and err < 0.3
+    power = kinds == "power"
+    assert _fit_and_total(mapped[:, power], own[:, power])[1] == pytest.approx(1.0, abs=0.05)
+    friction = kinds == "friction"  # shared differently between the end and the collocation rows
+    assert _fit_and_total(mapped[:, friction], own[:, friction])[1] == pytest.approx(1.0, abs=0.25)
+    for col in (6, 7):  # the bounds of F_drive and F_brake (physical: λ / scale)
+        m, t = (v.reshape(n, -1)[:, col] / tr.scales.u[col - 5] for v in (lam_x, fine.solution.lam_x))
+        assert _fit_and_total(m, t)[1] == pytest.approx(1.0, abs=0.2)
