@@ -1,7 +1,7 @@
 """Multipliers across a change of grid (issue 25, item 5): mapped against the fine optimum's own, and what they save.
 
     python benchmarks/multiplier_mapping.py [--track hairpin] [--steps 24,12] [--mu 1e-5,1e-4,1e-3]
-    python benchmarks/multiplier_mapping.py --track tum:Spielberg --steps 12,3 --mu 1e-4 --no-compare
+    python benchmarks/multiplier_mapping.py --track tum:Spielberg --steps 12,3 --mu 1e-4 --starts fine-primal,fine-multipliers
 
 ``f1`` car, geometry seed from the centerline, verify off. Both grids are solved cold; the
 coarse solution is mapped onto the fine grid by :func:`racebench.mintime.warm.warm_point` and
@@ -126,6 +126,8 @@ def main() -> None:
     ap.add_argument("--track", default="hairpin")
     ap.add_argument("--steps", default="24,12", help="coarse,fine [m]")
     ap.add_argument("--mu", default="1e-5,1e-4,1e-3")
+    ap.add_argument("--starts", default="primal,mapped,fine-primal,fine-multipliers",
+                    help="which fine starts to run (fine-*: the isolated starts, not with --no-compare)")
     ap.add_argument("--no-compare", action="store_true", help="skip the fine cold solve, the per-kind table and the isolated starts")
     args = ap.parse_args()
     coarse_m, fine_m = (float(s) for s in args.steps.split(","))
@@ -144,12 +146,12 @@ def main() -> None:
         rows.append(f"| the centerline (cold) | 0.1 | {fine.iterations} | {t_fine:.1f} | {fine.lap_time_s:.5f} |")
         print("\n".join(per_kind(tf, fine, lam_x, lam_g)), f"\n({load()})\n", flush=True)
     for mu in (float(m) for m in args.mu.split(",")):
-        starts = [("mapped primal only", point.w, None, None, {"mu_init": mu, "bound_push": mu, "bound_frac": mu}),
-                  ("mapped primal + mapped multipliers", point.w, lam_x, lam_g, warm(mu))]
+        starts = {"primal": ("mapped primal only", point.w, None, None, {"mu_init": mu, "bound_push": mu, "bound_frac": mu}),
+                  "mapped": ("mapped primal + mapped multipliers", point.w, lam_x, lam_g, warm(mu))}
         if not args.no_compare:
-            starts += [("fine optimum's primal + mapped multipliers", fine.w, lam_x, lam_g, warm(mu)),
-                       ("mapped primal + fine optimum's multipliers", point.w, fine.lam_x, fine.lam_g, warm(mu))]
-        for label, w0, lx, lg, opts in starts:
+            starts |= {"fine-primal": ("fine optimum's primal + mapped multipliers", fine.w, lam_x, lam_g, warm(mu)),
+                       "fine-multipliers": ("mapped primal + fine optimum's multipliers", point.w, fine.lam_x, fine.lam_g, warm(mu))}
+        for label, w0, lx, lg, opts in (v for k, v in starts.items() if k in args.starts.split(",")):
             sol, t = timed(lambda: tf.solve(w0, lx, lg, ipopt=opts))
             rows.append(f"| {label} | {mu:g} | {sol.iterations} | {t:.1f} | {sol.lap_time_s:.5f} |")
             print(rows[-1], flush=True)

@@ -127,16 +127,24 @@ def _fit_and_total(mapped, own):
     return m @ t / (m @ m), t.sum() / m.sum()
 
 
-def test_multipliers_mapped_from_a_coarser_grid_match_the_fine_optimums_own_kind_by_kind(hairpin, f1, optimum):
+@pytest.fixture(scope="module")
+def coarse_optimum(hairpin, f1):
+    """A cold solve of the hairpin at twice the step (30 m) and its stored solution."""
+    cfg = parse_options({"step_m": str(2 * STEP_M), "verify": "false"}, f1)
+    run = solve_mintime(Raceline(hairpin, np.zeros(hairpin.n_points)), f1, cfg)
+    assert run.solution.success
+    return run, stored_solution(run.transcription, run.solution, parameter_hash(f1))
+
+
+def test_multipliers_mapped_from_a_coarser_grid_match_the_fine_optimums_own_kind_by_kind(optimum, coarse_optimum):
     """The known answer: the 15 m optimum's own multipliers. A 30 m optimum's, mapped: the
     costate rows as they are (fit ≈ 1), the point constraints scaled by h_new / h_old = ½, so
     each kind's total along the lap is kept (without the scaling it would be twice the fine one)."""
     fine, _stored = optimum
     tr = fine.transcription
-    cfg = parse_options({"step_m": str(2 * STEP_M), "verify": "false"}, f1)
-    coarse = solve_mintime(Raceline(hairpin, np.zeros(hairpin.n_points)), f1, cfg)
-    assert coarse.solution.success and coarse.transcription.grid.h_m / tr.grid.h_m == pytest.approx(2.0, rel=0.01)
-    lam_x, lam_g = regrid_multipliers(stored_solution(coarse.transcription, coarse.solution, ""), tr)
+    coarse, stored = coarse_optimum
+    assert coarse.transcription.grid.h_m / tr.grid.h_m == pytest.approx(2.0, rel=0.01)
+    lam_x, lam_g = regrid_multipliers(stored, tr)
     n, rows = tr.grid.n, rows_per_interval(tr)
     own, mapped = fine.solution.lam_g[:n * rows].reshape(n, rows), lam_g[:n * rows].reshape(n, rows)
     kinds = tr.row_kinds()[:rows]
@@ -152,3 +160,15 @@ def test_multipliers_mapped_from_a_coarser_grid_match_the_fine_optimums_own_kind
     for col in (6, 7):  # the bounds of F_drive and F_brake (physical: λ / scale)
         m, t = (v.reshape(n, -1)[:, col] / tr.scales.u[col - 5] for v in (lam_x, fine.solution.lam_x))
         assert _fit_and_total(m, t)[1] == pytest.approx(1.0, abs=0.2)
+
+
+def test_a_coarse_solution_too_far_from_the_fine_optimum_hands_on_its_primal_values_only(hairpin, f1, optimum, coarse_optimum):
+    """30 m → 15 m on the hairpin: θ₀ ≈ 4.5 > REGRID_FAR. With its multipliers at μ₀ = 1e-4 IPOPT
+    ended 0.34 s slower, in another local optimum (docs/seeds.md); from its primal values it
+    reaches the cold lap."""
+    cold, _stored = optimum
+    _coarse, stored = coarse_optimum
+    cfg = parse_options({"step_m": str(STEP_M), "verify": "false"}, f1)
+    run = solve_mintime(Raceline(hairpin, np.zeros(hairpin.n_points)), f1, cfg, guess=stored)
+    assert run.initial_violation > REGRID_FAR and not run.warm_started and run.start_mu_init == cfg.warm_mu_init
+    assert run.solution.success and run.solution.lap_time_s == pytest.approx(cold.solution.lap_time_s, abs=1e-4)
