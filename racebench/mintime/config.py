@@ -71,7 +71,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("penalty_steer", float, 10.0, "weight of Σ(Δδ)² [1/rad²] (control-rate smoothing)", low=0),
     Option("penalty_force", float, 0.01, "weight of Σ(ΔF/(m·g))² (control-rate smoothing of drive+brake force)", low=0),
     Option("v_guess_mps", float, None, "constant speed of the geometry seed [m/s] (default min(20, v_max/2))", low=0, low_open=True),
-    Option("regrid_multipliers", bool, True, "hand the multipliers on across a change of grid too (after coarse_step_m, and warm from a solution of another step): costate rows as they are, point constraints and bounds scaled with the interval length; IPOPT's warm start at mu_init = pushes = 1e-4 (docs/seeds.md); false: the primal values only"),
+    Option("regrid_multipliers", bool, True, "hand the multipliers on across a change of grid too (after coarse_step_m, and warm from a solution of another step): costate rows as they are, point constraints and bounds scaled with the interval length; IPOPT's warm start at mu_init = pushes = 1e-4 while the mapped point's scaled violation is at most 2 (docs/seeds.md); false: the primal values only"),
     Option("warm_mu_init", float, 1e-3, "IPOPT mu_init of a start from primal values only: the fine solve after a coarse pass with regrid_multipliers=false, a warm start without multipliers", low=0, low_open=True),
     Option("warm_bound_push", float, 1e-3, "IPOPT bound_push/bound_frac of a start from primal values only (as warm_mu_init)", low=0, low_open=True),
     Option("verify", bool, True, "re-evaluate the solution's constraints on a 10× finer grid and record the violations"),
