@@ -163,9 +163,10 @@ def regrid_multipliers(stored: StoredSolution, tr) -> tuple[np.ndarray, np.ndarr
     h × ν(s) of a multiplier density ν: interpolated and scaled by h_new / h_old, which keeps
     each kind's total along the lap. The rows of track points narrower than the car get 0.
     Measured against the fine optimum's own (``benchmarks/multiplier_mapping.py``): per kind
-    the mapped totals agree within a few per cent for the costate and the power rows; friction
-    and load-transfer totals within ~15 %, though shared differently between the end row and
-    the collocation rows, and active sets near switches differ (docs/seeds.md)."""
+    the costate of v, n, ξ and the power and force-bound totals agree within a few per cent;
+    friction and load transfer are shared differently between the end row and the collocation
+    rows (their sums within ~15 % on the hairpin), and the fast yaw states' costate and the
+    track-limit multipliers at the apexes are not reproduced point by point (docs/seeds.md)."""
     a, meta = stored.arrays, stored.meta
     n_old, n_new = int(meta["intervals"]), tr.grid.n
     ratio = tr.grid.h_m / float(meta["step_m"])
@@ -188,9 +189,7 @@ def warm_point(stored: StoredSolution, tr) -> WarmPoint:
     z = _resample(np.asarray(a["w"], float).reshape(n_old, block) * old_scale, offsets, n_old, n_new)
     w = np.clip((z / new_scale).ravel(), tr.lbx, tr.ubx)
     if n_old != n_new:
-        if not tr.cfg.regrid_multipliers:
-            return WarmPoint(w=w, lam_x=None, lam_g=None, regridded=True)
-        lam_x, lam_g = regrid_multipliers(stored, tr)
+        lam_x, lam_g = regrid_multipliers(stored, tr) if tr.cfg.regrid_multipliers else (None, None)
         return WarmPoint(w=w, lam_x=lam_x, lam_g=lam_g, regridded=True)
     lam_x = (np.asarray(a["lam_x"], float).reshape(n_old, block) / old_scale * new_scale).ravel()
     rows = rows_per_interval(tr)
@@ -217,13 +216,12 @@ def warm_start(violation: float, has_multipliers: bool, user_ipopt: dict, regrid
     """IPOPT's start for a mapped solution of this scaled violation θ₀ (None: primal only, the
     full seed's rule decides); ``regridded``: mapped from another grid. Options given as
     ``ipopt.*`` win."""
-    small = next((mu for limit, mu in WARM_STARTS if violation <= limit), None)
+    if regridded:
+        small = REGRID_MU if violation <= REGRID_FAR else None
+    else:
+        small = next((mu for limit, mu in WARM_STARTS if violation <= limit), None)
     if not has_multipliers or small is None:
         return None
-    if regridded:
-        if violation > REGRID_FAR:
-            return None
-        small = REGRID_MU
     pushes = ("warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
               "warm_start_slack_bound_frac", "warm_start_mult_bound_push")
     return {"warm_start_init_point": "yes", "mu_init": small, **{p: small for p in pushes}, **user_ipopt}
