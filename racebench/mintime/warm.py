@@ -203,8 +203,9 @@ def warm_point(stored: StoredSolution, tr) -> WarmPoint:
 WARM_STARTS = ((NEAR_SOLUTION, 1e-9), (NEARBY, 1e-7), (FAR, 1e-3))
 """(largest θ₀, μ₀ = pushes) of IPOPT's warm start: measured on the builtin hairpin (docs/seeds.md)."""
 REGRID_MU = 1e-4
-"""μ₀ = pushes of IPOPT's warm start from a solution of another grid with its multipliers: the
-best of 1e-5–1e-2 on the hairpin 24 → 12 m and 12 → 6 m, Spielberg 12 → 3 m (docs/seeds.md)."""
+"""μ₀ = pushes of IPOPT's warm start from a solution of another grid with its multipliers:
+measured 1e-5–1e-2 on the hairpin 12 → 6 m (30 iterations at 1e-4, 36 at 1e-3) and 3e-5–1e-3
+on Spielberg 12 → 3 m (43–52 fine iterations for 3e-5–3e-4, 239 at 1e-3; docs/seeds.md)."""
 REGRID_FAR = 2.0
 """θ₀ up to which a point mapped from another grid keeps its multipliers. Above it the coarse
 grid did not resolve the fine optimum (the hairpin 30 → 15 m: θ₀ = 4.5, and the multipliers
