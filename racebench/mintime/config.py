@@ -21,6 +21,13 @@ BUILDS = ("mapped", "sx", "mx")
 COMPILES = ("auto", "on", "off")
 NLP_SOLVERS = ("ipopt", "fatrop")
 ROW_SCALINGS = ("limits", "tum")
+FATROP_LU_FACT_TOL = 1e-3
+"""fatrop's ``linsol_lu_fact_tol``, the absolute pivot below which its stage-wise LU of the
+equality rows treats a row as depending on the states only (1e-5 by default). At 1e-5 it keeps
+pivots near 1e-4 (F_drive and F_brake move the car almost alike, and the periodic lap's rows
+must be eliminated by the controls of the stages before it); the elimination is then so badly
+conditioned that no primal regularization makes the stage Hessians positive definite, and
+fatrop's inertia-correction loop, which has no upper bound, never ends (docs/mintime.md)."""
 
 def _check_ipopt(name: str, value, where: str):
     """An ``ipopt.<name>`` value checked by IPOPT's own option list (CasADi imported only then)."""
@@ -124,11 +131,12 @@ class MintimeConfig:
 
     def fatrop_options(self, start: dict | None = None) -> dict:
         """fatrop's options: iteration cap, tolerance, barrier start (``start``: IPOPT's start
-        options of this solve, their fatrop namesakes taken), then ``fatrop.*``. fatrop has no
+        options of this solve, their fatrop namesakes taken), its LU pivot tolerance
+        (:data:`FATROP_LU_FACT_TOL`), then ``fatrop.*``. fatrop has no
         wall-time cap of its own (``max_time_s`` stops its process, :mod:`racebench.mintime.stages`). ``acceptable_iter`` is set out of
         reach so that fatrop's success always means the tolerance was met."""
         opts = {"max_iter": self.max_iter, "tol": self.tol, "mu_init": self.mu_init,
-                "acceptable_iter": 10 ** 9, "print_level": 5}
+                "acceptable_iter": 10 ** 9, "print_level": 5, "linsol_lu_fact_tol": FATROP_LU_FACT_TOL}
         start = {**self.ipopt, **(start or {})}
         opts.update({k: v for k, v in start.items() if k in ("mu_init", "bound_push", "bound_frac")})
         opts.update(self.fatrop)

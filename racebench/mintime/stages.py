@@ -21,7 +21,9 @@ interval function (one model, one set of constraint rows):
   X_N − X0_N = 0, P_N − P0_N = 0 (so P_0 = U_{N−1}).
 
 fatrop gets the structure explicitly (``structure_detection=manual`` with nx, nu, ng per stage)
-and the ``equality`` flag of every row; the derivatives are the transcription's mapped (and,
+and the ``equality`` flag of every row, and its LU pivot tolerance raised
+(:data:`~racebench.mintime.config.FATROP_LU_FACT_TOL`: at fatrop's default it never returns
+from its first iteration here); the derivatives are the transcription's mapped (and,
 where it compiles, compiled) per-stage functions (:mod:`racebench.mintime.sparse_map`).
 A track narrower than the car is refused here (:class:`StructureUnavailable`): IPOPT then
 reports it. CasADi is imported by :mod:`racebench.mintime.nlp`, which imports this module.

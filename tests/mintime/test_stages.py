@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from racebench.errors import InputError
-from racebench.mintime.config import parse_options
+from racebench.mintime.config import FATROP_LU_FACT_TOL, parse_options
 from racebench.mintime.nlp import Transcription
 from racebench.options import resolve
 from racebench.plugins.solvers.mintime import MintimeSolver
@@ -34,6 +34,21 @@ def test_stage_order_round_trip_fills_the_carried_constants(circle_fatrop):
     g = np.asarray(ca.Function("g", [st.mapped.w], [st.mapped.f_and_g[1]])(ws)).ravel()
     assert np.allclose(g[-9:], 0.0)  # X_N = X0_N, P_N = P0_N
     assert st._opts["nx"][0] == 9 and set(st._opts["nx"][1:]) == {18} and st._opts["nu"][-1] == 0
+
+
+def test_fatrop_from_the_centerline_reaches_ipopts_lap(circle_fatrop):
+    """The known answer is IPOPT's optimum of the same transcription: fatrop, started from the
+    centerline seed on the 8 m circle, converges by its own tolerance (no fallback) to the same
+    lap within 0.01 %. At fatrop's default LU pivot tolerance it never finished its first
+    iteration here (the stall guard stopped it)."""
+    tr = circle_fatrop
+    w0 = tr.pack(*_seed_arrays(tr))
+    ref = tr.solve_ipopt(w0)
+    sol = tr.solve(w0)
+    assert ref.success and sol.nlp_solver == "fatrop" and not sol.fallback_reason
+    assert sol.return_status == "Solve_Succeeded" and sol.iterations < 60
+    assert sol.lap_time_s == pytest.approx(ref.lap_time_s, rel=1e-4)
+    assert tr.violation(sol.w) < 1e-6
 
 
 def test_fatrop_derivatives_equal_casadis_own(circle_fatrop):
@@ -102,6 +117,8 @@ def test_a_failing_fatrop_falls_back_to_ipopt_with_its_reason(hairpin_runs):
 
 def test_fatrop_options_are_checked_up_front(tum_racecar):
     assert parse_options({"fatrop.mu_init": "0.01"}, tum_racecar).fatrop == {"mu_init": 0.01}
+    assert parse_options({}, tum_racecar).fatrop_options()["linsol_lu_fact_tol"] == FATROP_LU_FACT_TOL
+    assert parse_options({"fatrop.linsol_lu_fact_tol": "1e-5"}, tum_racecar).fatrop_options()["linsol_lu_fact_tol"] == 1e-5
     with pytest.raises(InputError, match=r"mintime.fatrop.mu_inti: fatrop has no option 'mu_inti'"):
         parse_options({"fatrop.mu_inti": "0.01"}, tum_racecar)
     with pytest.raises(InputError, match="nlp_solver"):
