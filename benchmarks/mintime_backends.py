@@ -4,6 +4,11 @@
     python benchmarks/mintime_backends.py --steps 12 6 3 1.5    # growth table per backend
     python benchmarks/mintime_backends.py --backends fatrop --steps 6 --stall 60
     python benchmarks/mintime_backends.py --from-optimum --steps 12 6 3 1.5
+    python benchmarks/mintime_backends.py --track circle --steps 8 4 2       # where fatrop converges
+    python benchmarks/mintime_backends.py --track builtin:hairpin --vehicle f1 --steps 40 20 --fatrop-max-iter 500
+
+``--track``: a TUM database track by name, ``builtin:NAME`` (racebench's generated tracks) or
+``circle`` (radius 40 m, 5 m half width, the test suite's circle).
 
 Every case runs in its own Python process (so its peak memory, ``ru_maxrss`` of the process and
 of the fatrop child it forks, is that case's alone): track import → solve → CSV export, the
@@ -33,19 +38,41 @@ MAX_S = 600.0
 """Wall cap of each solve attempt (IPOPT's max_time_s, and the fatrop attempt's)."""
 
 
-def one_case(track: str, vehicle: str, backend: str, step_m: float, stall_s: float) -> dict:
+def load_track(name: str, step_m: float):
+    """A TUM track (2 m import step), ``builtin:NAME`` at ``step_m``, or the 40 m ``circle``."""
+    sys.path.insert(0, str(HERE))
+    import numpy as np
+    from mintime_common import TumTracks
+
+    if name == "circle":
+        from racebench.track import Track
+
+        n = int(round(2 * np.pi * 40.0 / step_m))
+        th = np.arange(n) * 2 * np.pi / n
+        w = np.full(n, 5.0)
+        return Track.from_grid(40.0 * np.cos(th), 40.0 * np.sin(th), w, w.copy(), length_m=2 * np.pi * 40.0, name="circle")
+    if name.startswith("builtin:"):
+        from racebench.plugins.tracks.builtin import BuiltinTracks
+
+        return BuiltinTracks().load(name.split(":", 1)[1], step_m)
+    return TumTracks().load(name, 2.0)
+
+
+def one_case(track: str, vehicle: str, backend: str, step_m: float, stall_s: float, fatrop_max_iter: int = 0) -> dict:
     """One whole run in this process; the row of the table."""
     sys.path.insert(0, str(HERE))
     import numpy as np
-    from mintime_common import TumTracks, VEHICLES, load_vehicle, MintimeSolver, Raceline, resolve, write_trajectory_csv
+    from mintime_common import VEHICLES, load_vehicle, MintimeSolver, Raceline, resolve, write_trajectory_csv
 
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
-    trk = TumTracks().load(track, 2.0)
+    trk = load_track(track, step_m)
     veh = load_vehicle(VEHICLES / f"{vehicle}.toml")
     solver = MintimeSolver()
     opts = {"step_m": f"{step_m:g}", "nlp_solver": backend, "verify": "false", "fatrop_stall_s": f"{stall_s:g}",
             "max_time_s": f"{MAX_S:g}"}
+    if fatrop_max_iter:
+        opts["fatrop.max_iter"] = str(fatrop_max_iter)
     result = solver.solve(Raceline(trk, np.zeros(trk.n_points)), veh, resolve(solver, opts))
     if result.raceline is not None:
         write_trajectory_csv(result.raceline, Path(os.environ.get("TMPDIR", "/tmp")) / f"backends_{backend}_{step_m:g}.csv")
@@ -58,7 +85,8 @@ def one_case(track: str, vehicle: str, backend: str, step_m: float, stall_s: flo
         "answer_by": "fatrop" if m.get("nlp_solver_fatrop") else "ipopt", "fallback": result.message,
         "iterations": its, "solve_s": t.get("ipopt", float("nan")), "per_iteration_ms": 1e3 * t.get("ipopt", float("nan")) / max(its, 1),
         "evals_s": t.get("function_evals", float("nan")), "linear_algebra_s": t.get("linear_algebra", float("nan")),
-        "attempt_s": t.get("fatrop_attempt_solve", 0.0), "wall_s": wall,
+        "attempt_s": t.get("fatrop_attempt_solve", 0.0), "attempt_iterations": int(m.get("fatrop_attempt_iterations_solve", 0)),
+        "wall_s": wall,
         "lap_time_s": result.raceline.lap_time_s if result.raceline is not None else float("nan"),
         "peak_rss_mb": rss_kb / 1024.0, "load": 0.5 * (load0 + os.getloadavg()[0]),
     }
@@ -68,14 +96,14 @@ def from_optimum_case(track: str, vehicle: str, step_m: float, stall_s: float) -
     """IPOPT from the centerline, then IPOPT and fatrop from its optimum (one process)."""
     sys.path.insert(0, str(HERE))
     import numpy as np
-    from mintime_common import TumTracks, VEHICLES, load_vehicle, Raceline
+    from mintime_common import VEHICLES, load_vehicle, Raceline
     from racebench.mintime.config import parse_options
     from racebench.mintime.nlp import Transcription
     from racebench.mintime.solve import initial_point, solver_track
 
     load0 = os.getloadavg()[0]
     veh = load_vehicle(VEHICLES / f"{vehicle}.toml")
-    trk = solver_track(TumTracks().load(track, 2.0), step_m)
+    trk = solver_track(load_track(track, step_m), step_m)
     cfg = parse_options({"step_m": f"{step_m:g}", "nlp_solver": "fatrop", "fatrop_stall_s": f"{stall_s:g}",
                          "max_time_s": f"{MAX_S:g}"}, veh)
     tr = Transcription(trk, veh, cfg)
@@ -112,11 +140,11 @@ def markdown_optimum(rows: list[dict]) -> str:
 
 def markdown(rows: list[dict]) -> str:
     head = ("| backend | step m | intervals | answer by | iterations | solve s | ms / iteration | of which evals s "
-            "| linear algebra s | failed attempt s | whole run s | lap time s | peak memory MB | load avg | status |\n"
+            "| linear algebra s | failed attempt: iterations, s | whole run s | lap time s | peak memory MB | load avg | status |\n"
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     body = [f"| {r['backend']} | {r['step_m']:g} | {r['intervals']} | {r['answer_by']} | {r['iterations']} | "
             f"{r['solve_s']:.1f} | {r['per_iteration_ms']:.0f} | {r['evals_s']:.1f} | {r['linear_algebra_s']:.1f} | "
-            f"{r['attempt_s']:.1f} | {r['wall_s']:.1f} | {r['lap_time_s']:.6f} | {r['peak_rss_mb']:.0f} | "
+            f"{r.get('attempt_iterations', 0)}, {r['attempt_s']:.1f} | {r['wall_s']:.1f} | {r['lap_time_s']:.6f} | {r['peak_rss_mb']:.0f} | "
             f"{r['load']:.1f} | {r['status']} |" for r in rows]
     notes = [f"- {r['backend']} {r['step_m']:g} m: {r['fallback']}" for r in rows if r["fallback"]]
     return "\n".join([head, *body, *([""] + notes if notes else [])])
@@ -129,6 +157,7 @@ def main():
     ap.add_argument("--steps", type=float, nargs="+", default=[3.0])
     ap.add_argument("--backends", nargs="+", default=["ipopt", "fatrop"])
     ap.add_argument("--stall", type=float, default=30.0, help="fatrop_stall_s of the fatrop runs")
+    ap.add_argument("--fatrop-max-iter", type=int, default=0, help="fatrop's iteration cap (0: the run's max_iter)")
     ap.add_argument("--out", type=Path, default=None, help="also write the rows as JSON here")
     ap.add_argument("--from-optimum", action="store_true", help="IPOPT and fatrop restarted from IPOPT's optimum")
     ap.add_argument("--case", nargs=2, metavar=("BACKEND", "STEP"), help=argparse.SUPPRESS)
@@ -137,13 +166,14 @@ def main():
         if args.case[0] == "optimum":
             print(json.dumps(from_optimum_case(args.track, args.vehicle, float(args.case[1]), args.stall)))
         else:
-            print(json.dumps(one_case(args.track, args.vehicle, args.case[0], float(args.case[1]), args.stall)))
+            print(json.dumps(one_case(args.track, args.vehicle, args.case[0], float(args.case[1]), args.stall,
+                                      args.fatrop_max_iter)))
         return
     rows = []
     for step in args.steps:
         for backend in (["optimum"] if args.from_optimum else args.backends):
             cmd = [sys.executable, __file__, "--track", args.track, "--vehicle", args.vehicle,
-                   "--stall", str(args.stall), "--case", backend, str(step)]
+                   "--stall", str(args.stall), "--fatrop-max-iter", str(args.fatrop_max_iter), "--case", backend, str(step)]
             out = subprocess.run(cmd, capture_output=True, text=True)
             if out.returncode != 0:
                 print(f"{backend} {step:g} m failed: {out.stderr.strip().splitlines()[-1:]}", file=sys.stderr)
