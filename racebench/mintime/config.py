@@ -21,13 +21,15 @@ BUILDS = ("mapped", "sx", "mx")
 COMPILES = ("auto", "on", "off")
 NLP_SOLVERS = ("ipopt", "fatrop")
 ROW_SCALINGS = ("limits", "tum")
-FATROP_LU_FACT_TOL = 1e-3
+FATROP_LU_FACT_TOL = 0.03
 """fatrop's ``linsol_lu_fact_tol``, the absolute pivot below which its stage-wise LU of the
-equality rows treats a row as depending on the states only (1e-5 by default). At 1e-5 it keeps
-pivots near 1e-4 (F_drive and F_brake move the car almost alike, and the periodic lap's rows
-must be eliminated by the controls of the stages before it); the elimination is then so badly
-conditioned that no primal regularization makes the stage Hessians positive definite, and
-fatrop's inertia-correction loop, which has no upper bound, never ends (docs/mintime.md)."""
+equality rows counts a row as depending on the states only and hands it to the stage before
+(1e-5 by default). At 1e-5 it keeps pivots it cannot use: its stage Hessians then fail its
+positive-definiteness check at every regularization, and its inertia-correction loop, which
+has no upper bound, never ends. At 1e-3 it converges but creeps near the optimum (a primal
+regularization in every iteration); at 0.03 (more rows handed back: likely the periodic lap's,
+to the first stage, whose free state can eliminate them) it converges in about IPOPT's
+iterations on builtin tracks at coarse steps (docs/mintime.md)."""
 
 def _check_ipopt(name: str, value, where: str):
     """An ``ipopt.<name>`` value checked by IPOPT's own option list (CasADi imported only then)."""

@@ -83,8 +83,7 @@ def hairpin_runs(f1):
 @pytest.mark.slow
 def test_fatrop_from_ipopts_optimum_stays_at_its_lap(hairpin_runs, f1):
     """The stage-ordered NLP has IPOPT's optimum: fatrop started there converges to the same lap
-    (within 0.01 %). Not in few iterations: fatrop wanders from there for 200+ iterations at 40 m
-    (docs/mintime.md); the iteration count is not asserted."""
+    (within 0.01 %); the iteration count is not asserted."""
     track, ipopt, _forced = hairpin_runs
     cfg = parse_options({"step_m": "40", "nlp_solver": "fatrop"}, f1)
     tr = Transcription(track, f1, cfg)
@@ -95,6 +94,18 @@ def test_fatrop_from_ipopts_optimum_stays_at_its_lap(hairpin_runs, f1):
     assert sol.lap_time_s == pytest.approx(ref.lap_time_s, rel=1e-4)
     assert sol.iterations > 0 and sol.history and {"objective", "inf_pr", "inf_du"} <= set(sol.history[-1])
     assert sol.history[-1]["inf_pr"] < 1e-6 and sol.timings_s["linear_algebra"] > 0
+
+
+@pytest.mark.slow
+def test_fatrop_from_the_centerline_reaches_ipopts_lap_on_a_builtin_track(hairpin_runs, f1):
+    """A whole run with nlp_solver=fatrop on builtin:hairpin at 40 m: fatrop's own answer (no
+    fallback), IPOPT's lap within 0.01 % (89 iterations against IPOPT's 73 when measured)."""
+    track, ipopt, _forced = hairpin_runs
+    seed = Raceline(track, np.zeros(track.n_points))
+    run = SOLVER.solve(seed, f1, resolve(SOLVER, {"step_m": "40", "verify": "false", "nlp_solver": "fatrop"}))
+    assert run.status == "ok" and run.solver_status == "Solve_Succeeded"
+    assert run.metrics["nlp_solver_fatrop"] == 1.0 and run.metrics.get("nlp_fallback", 0.0) == 0.0
+    assert run.raceline.lap_time_s == pytest.approx(ipopt.raceline.lap_time_s, rel=1e-4)
 
 
 def _seed_arrays(tr):
