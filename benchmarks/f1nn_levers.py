@@ -11,26 +11,41 @@ dil (1,2,4,8,16,32,64), scales (none: sigma of smoothed-kappa channels), wscales
 for the borders), mirror (1: mirror augmentation), sym (0: mirror-equivariant network),
 out (d | corr: d = centre of the corridor + tanh(y) x its half width), loss (mse | l1 | curv),
 lr (3e-3), wd (1e-4), ens (1: seeds per fold, averaged), seed (0), folds (0,1,2,3,4),
-useval (0). Without keys: the baseline row of the docs' table.
-Prints a line per held-out track and one summary line.
+useval (0), cw (100: weight of the second-difference term of loss=curv), cut (40: low-pass
+cutoff [m], 0: none), posts (0:0: corner:pull,... of the path-curvature pull,
+racebench.f1nn.inference.path_lowpass, one summary line each), save / load (a .pt file of the
+trained networks: load skips the training). Without keys: the baseline row of the docs' table.
+Prints a line per held-out track and one summary line, with the QSS lap of the ``f1`` vehicle on
+the line against that on the expert line [%] (held-out: mean and max; val: mean).
 """
 import sys, time
 import numpy as np, torch
 from torch import nn
 from torch.nn import functional as F
 from racebench.f1nn.crossval import make_folds, line_errors
-from racebench.f1nn.inference import periodic_lowpass, periodic_gaussian, into_corridor
+from racebench.f1nn.inference import path_lowpass, periodic_gaussian, into_corridor
 from racebench.f1nn.features import SAMPLE_STEP_M
+from racebench.qss import solve_qss
+from racebench.raceline import Raceline
+from racebench.vehicle import load_vehicle
 
 torch.set_num_threads(1)
 from racebench.f1nn.data import load_expert_tracks
 tracks = {t.name: t for t in load_expert_tracks()}
 names = sorted(tracks)
+vehicle = load_vehicle('racebench/plugins/vehicles/f1.toml')
+
+def qss_pct(et, d):
+    """QSS lap on ``d`` against that on the expert line [%]."""
+    lap = lambda line: solve_qss(Raceline(et.track, line), vehicle).lap_time_s
+    return (lap(d) / lap(et.d_expert_m) - 1) * 100
 args = dict(a.split('=') for a in sys.argv[1:])
 STEPS = int(args.get('steps', 300)); CH = int(args.get('ch', 32)); DIL = [int(x) for x in args.get('dil', '1,2,4,8,16,32,64').split(',')]
 SCALES = [float(x) for x in args.get('scales', '').split(',') if x]
 MIRROR = int(args.get('mirror', 1)); LR = float(args.get('lr', 3e-3)); CROP = int(args.get('crop', 512))
 LOSS = args.get('loss', 'mse'); SEED = int(args.get('seed', 0)); FOLDS = [int(x) for x in args.get('folds', '0,1,2,3,4').split(',')]
+CW = float(args.get('cw', 100)); CUT = float(args.get('cut', 40))
+POSTS = [tuple(float(v) for v in p.split(':')) for p in args.get('posts', '0:0').split(',')]
 ENS = int(args.get('ens', 1)); OUT = args.get('out', 'd'); WSC = [float(x) for x in args.get('wscales', '').split(',') if x]; WD = float(args.get('wd', 1e-4)); SYM = int(args.get('sym', 0))
 
 def feats(kappa, wl, wr):
@@ -72,14 +87,14 @@ class Net(nn.Module):
             y = ((wl - wr) / 2 + torch.tanh(y) * ((wl + wr) / 2 - 1.25)) / 10
         return y
 
-def predict(models, et):
+def predict(models, et, corner=0.0, pull=0.0):
     t = et.track
     x, _ = lap_arrays(et)
     R = models[0].R
     xp = np.concatenate([x[:, -R:], x, x[:, :R]], axis=1)
     with torch.inference_mode():
         y = np.mean([m(torch.from_numpy(xp)[None])[0].numpy() for m in models], axis=0) * 10
-    y = periodic_lowpass(y, SAMPLE_STEP_M, 40.0)
+    y = path_lowpass(y, t.kappa_radpm, SAMPLE_STEP_M, CUT, corner, pull)
     return into_corridor(t, y, 2.5, 40.0)
 
 def train(train_names, seed):
@@ -104,27 +119,50 @@ def train(train_names, seed):
             loss = F.smooth_l1_loss(p, yb, beta=0.1)
         elif LOSS == 'curv':  # plus second-difference match (curvature-aware)
             d2 = lambda v: v[:, 2:] - 2 * v[:, 1:-1] + v[:, :-2]
-            loss = F.mse_loss(p, yb) + 100.0 * F.mse_loss(d2(p), d2(yb))
+            loss = F.mse_loss(p, yb) + CW * F.mse_loss(d2(p), d2(yb))
         opt.zero_grad(); loss.backward(); opt.step(); sched.step()
     net.eval()
     return net
 
-t0 = time.time(); rows = {}; vrows = []
+def summary(models_by_fold, corner, pull):
+    """Per held-out track rows and one summary line for one post-processing (corner, pull)."""
+    rows, vrows, vq = {}, [], []
+    for f in folds:
+        if f.index not in models_by_fold: continue
+        models = models_by_fold[f.index]
+        for n in f.val:
+            d = predict(models, tracks[n], corner, pull)
+            vrows.append(line_errors(d, tracks[n].d_expert_m, 'nn')['nn_rmse_m']); vq.append(qss_pct(tracks[n], d))
+        for n in f.held_out:
+            if n in rows: continue
+            d = predict(models, tracks[n], corner, pull)
+            rows[n] = {**line_errors(d, tracks[n].d_expert_m, 'nn'), **line_errors(tracks[n].d_mc_m, tracks[n].d_expert_m, 'mc'),
+                       'qss': qss_pct(tracks[n], d)}
+    r = np.array([[v['nn_rmse_m'], v['nn_mae_m'], v['mc_rmse_m'], v['mc_mae_m'], v['qss']] for v in rows.values()])
+    return rows, (f"{args} post {corner:g}:{pull:g} n={len(rows)} RMSE {r[:,0].mean():.3f} (mc {r[:,2].mean():.3f}) "
+                  f"MAE {r[:,1].mean():.3f} (mc {r[:,3].mean():.3f}) beat_rmse {(r[:,0]<r[:,2]).sum()} "
+                  f"beat_mae {(r[:,1]<r[:,3]).sum()} qss {r[:,4].mean():+.2f} % (abs {np.abs(r[:,4]).mean():.2f}, "
+                  f"max {r[:,4].max():+.2f}) val {np.mean(vrows):.3f} val_qss {np.mean(vq):+.2f} %")
+
+t0 = time.time()
 folds = make_folds(names, seed=0)
-for f in folds:
-    if f.index not in FOLDS: continue
-    models = [train(f.train + f.val, SEED + e) for e in range(ENS)] if args.get('useval', '0') == '1' else [train(f.train, SEED + e) for e in range(ENS)]
-    for n in f.val:
-        d = predict(models, tracks[n])
-        vrows.append(line_errors(d, tracks[n].d_expert_m, 'nn')['nn_rmse_m'])
-    for n in f.held_out:
-        if n in rows: continue
-        d = predict(models, tracks[n])
-        rows[n] = {**line_errors(d, tracks[n].d_expert_m, 'nn'), **line_errors(tracks[n].d_mc_m, tracks[n].d_expert_m, 'mc')}
-r = np.array([[v['nn_rmse_m'], v['nn_mae_m'], v['mc_rmse_m'], v['mc_mae_m']] for v in rows.values()])
-for n, v in sorted(rows.items()):
-    print(f"{n:12s} nn {v['nn_rmse_m']:.2f} {v['nn_mae_m']:.2f}  mc {v['mc_rmse_m']:.2f} {v['mc_mae_m']:.2f}")
+if 'load' in args:  # models saved by an earlier run (save=...): only the post-processing changes
+    models_by_fold = {}
+    for k, sds in torch.load(args['load']).items():
+        models_by_fold[k] = []
+        for sd in sds:
+            m = Net(sd['inp.weight'].shape[1]); m.load_state_dict(sd); m.eval(); models_by_fold[k].append(m)
+else:
+    models_by_fold = {f.index: [train(f.train + f.val if args.get('useval', '0') == '1' else f.train, SEED + e)
+                                for e in range(ENS)] for f in folds if f.index in FOLDS}
+    if 'save' in args:
+        torch.save({k: [m.state_dict() for m in ms] for k, ms in models_by_fold.items()}, args['save'])
+print(f"trained in {time.time()-t0:.0f}s")
 import os
-print(f"load average {os.getloadavg()[0]:.2f} (1 min)")
-print(f"{args} n={len(rows)} RMSE {r[:,0].mean():.3f} (mc {r[:,2].mean():.3f}) MAE {r[:,1].mean():.3f} (mc {r[:,3].mean():.3f}) "
-      f"beat_rmse {(r[:,0]<r[:,2]).sum()} beat_mae {(r[:,1]<r[:,3]).sum()} val {np.mean(vrows):.3f} time {time.time()-t0:.0f}s")
+for post in POSTS:
+    rows, line = summary(models_by_fold, *post)
+    if post == POSTS[0]:
+        for n, v in sorted(rows.items()):
+            print(f"{n:12s} nn {v['nn_rmse_m']:.2f} {v['nn_mae_m']:.2f}  mc {v['mc_rmse_m']:.2f} {v['mc_mae_m']:.2f}  qss {v['qss']:+.2f} %")
+    print(line, flush=True)
+print(f"load average {os.getloadavg()[0]:.2f} (1 min); {time.time()-t0:.0f}s")

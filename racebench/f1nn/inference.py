@@ -61,11 +61,14 @@ class Prediction:
 
 def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.ndarray | None = None,
                   smooth_samples: float = SMOOTH_SAMPLES, chains: int | None = None,
-                  gain: float | None = None) -> Prediction:
+                  gain: float | None = None, cutoff_m: float = SMOOTH_CUTOFF_M,
+                  corner_m: float = 0.0, pull: float = 0.0) -> Prediction:
     """The line d(s) [m] on ``track.s_m``; ``d_mc_m`` (on the track grid) for the residual variant.
 
     ``gain`` scales the network's line (study: d, residual: d − d_mc) after the autoregression;
     default: the checkpoint's ``output_gain``, chosen on its validation tracks (1 if absent).
+    ``cutoff_m``: the low-pass cutoff (F1 domain; 0: none); ``corner_m`` and ``pull``: the pull
+    towards a lower path curvature of :func:`path_lowpass` (0: none); benchmarks/f1nn_postprocess.py.
     """
     if ckpt.variant == "residual" and d_mc_m is None:
         raise ValueError("the residual variant needs the mc line d_mc_m")
@@ -77,7 +80,7 @@ def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.nda
     else:
         line, steps = autoregress(ckpt.model, lap.geometry(ckpt.variant), ckpt.windows, chains)
         line = periodic_gaussian(line, smooth_samples)
-    line = periodic_lowpass(line, SAMPLE_STEP_M, SMOOTH_CUTOFF_M)
+    line = path_lowpass(line * LENGTH_SCALE_M, lap.kappa_radpm, SAMPLE_STEP_M, cutoff_m, corner_m, pull) / LENGTH_SCALE_M
     d = periodic_interp(s_f, line * LENGTH_SCALE_M / sigma, track.length_m, track.s_m)
     d = d * (ckpt.meta.get("output_gain", 1.0) if gain is None else gain)
     if ckpt.variant == "residual":
@@ -156,6 +159,25 @@ def periodic_lowpass(values: np.ndarray, step_m: float, cutoff_m: float) -> np.n
     d2 = (2 - 2 * np.cos(omega)) / step_m**2
     lam = (cutoff_m / (2 * np.pi)) ** 4
     return np.fft.irfft(np.fft.rfft(values) / (1 + lam * d2**2), n=len(values))
+
+
+def path_lowpass(d_m: np.ndarray, kappa_ref_radpm: np.ndarray, step_m: float, cutoff_m: float,
+                 corner_m: float, pull: float) -> np.ndarray:
+    """``d_m`` smoothed as :func:`periodic_lowpass` and pulled towards a lower path curvature (FFT).
+
+    The path's curvature is κ_ref + d'' to first order (left positive). The result minimizes
+    Σ(x − d)² + λ_s Σ(D₂x)² + ``pull`` · λ_c Σ(D₂x + κ_ref)², λ = (length/2π)⁴ for ``cutoff_m``
+    (λ_s) and ``corner_m`` (λ_c): the last term straightens the path the way the min-curvature
+    line does, most at waves of about ``corner_m`` (a corner's length), with no corridor to
+    respect (the pull-back to the corridor comes after). ``pull`` = 0 is :func:`periodic_lowpass`.
+    A squared-error network puts its line too near the middle where it is unsure; this moves it
+    towards wide entries and apexes without the mc line's optimization (docs/f1nn.md).
+    """
+    omega = 2 * np.pi * np.fft.rfftfreq(len(d_m), d=step_m) * step_m
+    d2 = -(2 - 2 * np.cos(omega)) / step_m**2  # symbol of the periodic second difference
+    lam_s, lam_c = (cutoff_m / (2 * np.pi)) ** 4, pull * (corner_m / (2 * np.pi)) ** 4
+    num = np.fft.rfft(d_m) - lam_c * d2 * np.fft.rfft(kappa_ref_radpm)
+    return np.fft.irfft(num / (1 + (lam_s + lam_c) * d2**2), n=len(d_m))
 
 
 def into_corridor(track: Track, d_m: np.ndarray, width_m: float, reach_m: float, rounds: int = 3) -> np.ndarray:

@@ -60,6 +60,22 @@ def test_lowpass_halves_a_wave_at_the_cutoff_and_keeps_long_ones():
         assert ratio == pytest.approx(kept, abs=0.02 if kept != 0.5 else 0.06), wavelength
 
 
+def test_path_lowpass_solves_its_least_squares_problem():
+    """The FFT solution equals the dense solve of min |x − d|² + λ_s|D₂x|² + pull·λ_c|D₂x + κ|²,
+    and without pull it is the plain low-pass."""
+    from racebench.f1nn.inference import path_lowpass, periodic_lowpass
+
+    rng = np.random.default_rng(0)
+    n, h, cutoff, corner, pull = 64, 2.0, 20.0, 60.0, 0.3
+    d, kappa = rng.normal(size=n), 0.02 * rng.normal(size=n)
+    eye = np.eye(n)
+    d2 = (np.roll(eye, 1, axis=1) - 2 * eye + np.roll(eye, -1, axis=1)) / h**2  # periodic second difference
+    lam_s, lam_c = (cutoff / (2 * np.pi)) ** 4, pull * (corner / (2 * np.pi)) ** 4
+    dense = np.linalg.solve(eye + (lam_s + lam_c) * d2.T @ d2, d - lam_c * d2.T @ kappa)
+    assert np.allclose(path_lowpass(d, kappa, h, cutoff, corner, pull), dense, atol=1e-10)
+    assert np.allclose(path_lowpass(d, kappa, h, cutoff, corner, 0.0), periodic_lowpass(d, h, cutoff), atol=1e-12)
+
+
 def test_into_corridor_bends_away_from_a_limit_instead_of_notching():
     from racebench.f1nn.inference import clip_to_corridor, into_corridor
     from racebench.track import Track
