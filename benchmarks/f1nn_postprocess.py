@@ -1,14 +1,16 @@
-"""The direct F1-NN's post-processing without retraining: low-pass cutoff and a de-shrinkage gain.
+"""The direct F1-NN's post-processing without retraining: low-pass, gain, pull towards lower curvature.
 
     RACEBENCH_DATA=../shared/data nice -n 5 python benchmarks/f1nn_postprocess.py \
-        [--cutoffs 0,10,20,40] [--gains 1,1.1,1.2,1.3] [--directory racebench/f1nn/checkpoints]
+        [--cutoffs 40] [--gains 1] [--corners 200] [--pulls 0,0.3] [--directory DIR]
 
 The shipped (or ``--directory``'s) direct fold checkpoints predict every dataset track twice:
 held out (the first fold that held it out, 13 tracks) and as validation (each fold's 2
 validation tracks, 10 scores: what a choice should be made on). Each line goes through
-``predict_track`` with the given low-pass cutoff [m] (0: none) and gain on d (d × gain before
-the corridor pull-back, against the "too central" lines of a squared-error network). Prints one
-markdown row per (cutoff, gain): RMSE/MAE against the expert line, tracks closer than mc, and
+``predict_track`` with the given low-pass cutoff [m] (0: none), gain on d (d × gain before
+the corridor pull-back, against the "too central" lines of a squared-error network) and pull
+towards a lower path curvature (corner length [m], weight; ``inference.path_lowpass``). The
+defaults compare the direct line without the pull and with the shipped one. Prints one
+markdown row per (cutoff, gain, corner, pull): RMSE/MAE against the expert line, tracks closer than mc, and
 the QSS lap of the ``f1`` vehicle on the line against that on the expert line (mean, mean of
 |·|, max), for held-out and validation tracks.
 """
@@ -62,10 +64,10 @@ def scores(pairs, vehicle, cutoff_m: float, gain: float, corner_m: float, pull: 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cutoffs", default="0,10,20,40")
-    ap.add_argument("--gains", default="1,1.1,1.2,1.3")
-    ap.add_argument("--corners", default="0", help="corner_m of the path-curvature pull [m]")
-    ap.add_argument("--pulls", default="0", help="its weight (0: none)")
+    ap.add_argument("--cutoffs", default="40")
+    ap.add_argument("--gains", default="1")
+    ap.add_argument("--corners", default="200", help="corner_m of the path-curvature pull [m]")
+    ap.add_argument("--pulls", default="0,0.3", help="its weight (0: none)")
     ap.add_argument("--directory", type=Path, default=None)
     args = ap.parse_args()
     torch.set_num_threads(1)

@@ -16,7 +16,8 @@
    added (residual) and the result is clipped to the corridor for a vehicle ``width_m`` wide.
    Before the mc line is added, the network's line is scaled by the checkpoint's
    ``output_gain`` (1; a gain fitted on the validation tracks was measured and did not help,
-   docs/f1nn.md).
+   docs/f1nn.md). The direct variant's line is also pulled towards a lower path curvature
+   (:func:`path_lowpass`) before it goes back into the corridor.
 """
 
 from __future__ import annotations
@@ -42,6 +43,11 @@ SMOOTH_CUTOFF_M = 40.0
 """Waves of the network's line shorter than this (F1 domain) are damped, as in the expert lines
 it learned from (racebench.dataset.smoothing.CUTOFF_M): the autoregression's short wiggles are
 noise, and they would dominate the line's curvature and any speed profile on it."""
+DIRECT_CORNER_M, DIRECT_PULL = 200.0, 0.3
+"""The direct variant's pull towards a lower path curvature (:func:`path_lowpass`), chosen on the
+folds' validation tracks (benchmarks/f1nn_postprocess.py, docs/f1nn.md): the squared-error
+network's line is too near the middle of the corridor and slow under QSS; the autoregressive
+variants keep their plain low-pass (pull 0)."""
 CORRIDOR_REACH_M = 40.0
 """Where the line would leave the corridor it is pulled back over this distance each side."""
 
@@ -62,13 +68,14 @@ class Prediction:
 def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.ndarray | None = None,
                   smooth_samples: float = SMOOTH_SAMPLES, chains: int | None = None,
                   gain: float | None = None, cutoff_m: float = SMOOTH_CUTOFF_M,
-                  corner_m: float = 0.0, pull: float = 0.0) -> Prediction:
+                  corner_m: float = DIRECT_CORNER_M, pull: float | None = None) -> Prediction:
     """The line d(s) [m] on ``track.s_m``; ``d_mc_m`` (on the track grid) for the residual variant.
 
     ``gain`` scales the network's line (study: d, residual: d − d_mc) after the autoregression;
     default: the checkpoint's ``output_gain``, chosen on its validation tracks (1 if absent).
     ``cutoff_m``: the low-pass cutoff (F1 domain; 0: none); ``corner_m`` and ``pull``: the pull
-    towards a lower path curvature of :func:`path_lowpass` (0: none); benchmarks/f1nn_postprocess.py.
+    towards a lower path curvature of :func:`path_lowpass` (0: none; default: :data:`DIRECT_PULL` for
+    the direct variant, 0 for the others); benchmarks/f1nn_postprocess.py.
     """
     if ckpt.variant == "residual" and d_mc_m is None:
         raise ValueError("the residual variant needs the mc line d_mc_m")
@@ -80,6 +87,8 @@ def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.nda
     else:
         line, steps = autoregress(ckpt.model, lap.geometry(ckpt.variant), ckpt.windows, chains)
         line = periodic_gaussian(line, smooth_samples)
+    if pull is None:
+        pull = DIRECT_PULL if ckpt.variant == "direct" else 0.0
     line = path_lowpass(line * LENGTH_SCALE_M, lap.kappa_radpm, SAMPLE_STEP_M, cutoff_m, corner_m, pull) / LENGTH_SCALE_M
     d = periodic_interp(s_f, line * LENGTH_SCALE_M / sigma, track.length_m, track.s_m)
     d = d * (ckpt.meta.get("output_gain", 1.0) if gain is None else gain)
