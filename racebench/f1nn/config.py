@@ -50,6 +50,8 @@ class TrainConfig:
     """direct: networks trained from seeds seed, seed + 1, …, their lines averaged."""
     symmetric: bool = False
     """direct: mirror-equivariant network, d = (f(x) − f(mirror x)) / 2."""
+    corridor: bool = False
+    """direct: corridor-aware output, d = corridor centre + tanh(y) × (half width − 1.25 m)."""
 
     @property
     def windows(self) -> Windows:

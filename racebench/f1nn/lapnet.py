@@ -36,6 +36,9 @@ class LapNetConfig:
     symmetric: bool = False
     """Mirror-equivariant by construction: d = (f(x) − f(mirror x)) / 2, so that a mirrored track
     gets exactly the mirrored line (:func:`mirror_features`)."""
+    corridor: bool = False
+    """Corridor-aware output: d = corridor centre + tanh(y) × (half width − :data:`CORRIDOR_MARGIN_M`),
+    never outside the corridor (the levers' ``out=corr``, docs/f1nn.md); else d = y."""
 
     def __post_init__(self):
         object.__setattr__(self, "dilations", tuple(int(d) for d in self.dilations))
@@ -73,11 +76,17 @@ def mirror_features(x: torch.Tensor) -> torch.Tensor:
     return torch.cat([-x[:, :1], x[:, 2:3], x[:, 1:2], -x[:, 3:]], dim=1)
 
 
+CORRIDOR_MARGIN_M = 1.25
+"""Half the F1 car's width: how far inside the borders the corridor-aware output ends [m, F1 domain]."""
+
+
 class ConvStack(nn.Module):
-    """(B, C_in, L + 2R) → (B, L): 1×1 in, residual dilated convolutions, 1×1 out."""
+    """(B, C_in, L + 2R) → (B, L): 1×1 in, residual dilated convolutions, 1×1 out (and, with
+    ``cfg.corridor``, mapped into the corridor of the L output samples)."""
 
     def __init__(self, cfg: LapNetConfig):
         super().__init__()
+        self.corridor, self.reach = cfg.corridor, cfg.reach
         self.inp = nn.Conv1d(cfg.in_channels, cfg.channels, 1)
         self.convs = nn.ModuleList(nn.Conv1d(cfg.channels, cfg.channels, 3, dilation=d) for d in cfg.dilations)
         self.out = nn.Conv1d(cfg.channels, 1, 1)
@@ -87,7 +96,13 @@ class ConvStack(nn.Module):
         for conv in self.convs:
             d = conv.dilation[0]
             h = h[:, :, d:-d] + F.relu(dilated_conv(conv, h))
-        return self.out(h)[:, 0]
+        y = self.out(h)[:, 0]
+        if not self.corridor:
+            return y
+        r = self.reach
+        w_left_m, w_right_m = x[:, 1, r: x.shape[2] - r] * LENGTH_SCALE_M, x[:, 2, r: x.shape[2] - r] * LENGTH_SCALE_M
+        centre_m, half_m = (w_left_m - w_right_m) / 2, (w_left_m + w_right_m) / 2 - CORRIDOR_MARGIN_M
+        return (centre_m + torch.tanh(y) * half_m) / LENGTH_SCALE_M
 
 
 def dilated_conv(conv: nn.Conv1d, h: torch.Tensor) -> torch.Tensor:

@@ -132,7 +132,7 @@ def _n_windows(laps: list[LapArrays], stride: int) -> int:
 
 def lapnet_config(cfg: TrainConfig) -> LapNetConfig:
     return LapNetConfig(channels=cfg.channels, dilations=cfg.dilations, kappa_smooth=cfg.kappa_smooth,
-                        members=cfg.members, symmetric=cfg.symmetric)
+                        members=cfg.members, symmetric=cfg.symmetric, corridor=cfg.corridor)
 
 
 def _lap_data(laps: list[LapArrays], net: LapNetConfig) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -83,9 +83,11 @@ def _check_stride(stride: int, tracks: dict) -> None:
               help="dataset folder (default: $RACEBENCH_DATASET or <cache>/datasets/f1-expert)")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="output folder (default: <cache>/f1nn/train)")
+@click.option("--corridor-output", is_flag=True,
+              help="direct: d = corridor centre + tanh(y) × (half width − 1.25 m), never outside (docs/f1nn.md)")
 @click.option("--install", is_flag=True, help="copy the checkpoints into the package (racebench/f1nn/checkpoints)")
 def train(variant, history, future, target, epochs, stride, augment, history_noise_m, seed, folds,
-          no_all_tracks, dataset_dir, out_dir, install):
+          no_all_tracks, dataset_dir, out_dir, corridor_output, install):
     """Train F1-NN (leave-3-tracks-out folds + all tracks) and score every held-out track."""
     import torch
 
@@ -110,7 +112,8 @@ def train(variant, history, future, target, epochs, stride, augment, history_noi
     n_models = (len(folds) if folds else len(make_folds(names, seed=seed))) + (0 if no_all_tracks else 1)
     for v in variants:
         cfg = train_config(v, history=history, future=future, target=target, epochs=epochs, stride=stride,
-                           augment=_augment(augment), history_noise_m=history_noise_m, seed=seed)
+                           augment=_augment(augment), history_noise_m=history_noise_m, seed=seed,
+                           corridor=True if corridor_output else None)
         with Steps(console, n_models * cfg.epochs, v, every=cfg.epochs) as steps:  # in a log: a line per model
 
             def on_epoch(fold, row):
