@@ -18,7 +18,8 @@ def solver_keys(reg, **options):
 def test_a_given_step_is_the_grid_of_a_solver_with_its_own_unless_its_option_is_given():
     reg = load_registry()
     assert follow_step(reg, "qss,mintime", 6.0, {}) == {"mintime.step_m": "6.0"}  # qss runs on the seed's grid
-    assert follow_step(reg, "all", 6.0, {"mintime.step_m": "12"}) == {"mintime.step_m": "12"}
+    every = follow_step(reg, "all", 6.0, {"mintime.step_m": "12"})  # installed plugins (tumref) follow the step too
+    assert every["mintime.step_m"] == "12" and all(v == "6.0" for k, v in every.items() if k != "mintime.step_m")
     assert follow_step(reg, "mintime", 6.0, {"step_m": "12"}) == {"step_m": "12"}
     followed = solver_keys(reg, **follow_step(reg, "qss,mintime", 6.0, {}))
     assert followed == solver_keys(reg, **{"mintime.step_m": "6"})  # the same run as the explicit option
