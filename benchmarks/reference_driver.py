@@ -12,8 +12,8 @@ regression and resampling), solve (``opt_mintime_traj.src.opt_mintime``) with
 ``params/racecar.ini``, constant friction, no warm start; its output (IPOPT's log, ``INFO:
 Laptime:``) goes to stdout, its export to OUTDIR. The checkout needs the numpy 2 / scipy 1.17
 edits listed in docs/mintime.md. quadprog and scikit-learn are imported by the reference's
-min-curvature and friction-map code only; where they are not installed, empty stand-ins are
-registered so that the imports succeed (the minimum-time path never calls them).
+min-curvature and friction-map code only; where they are not installed, the tumref plugin's empty
+stand-ins (examples/racebench-tumref) are registered so that the imports succeed.
 """
 
 from __future__ import annotations
@@ -23,26 +23,16 @@ import json
 import os
 import sys
 import time
-import types
+from pathlib import Path
 
-
-def _stand_ins():
-    """Empty quadprog and sklearn modules where the real ones are missing."""
-    for name, attrs in (("quadprog", ("solve_qp",)), ("sklearn", ()), ("sklearn.base", ("BaseEstimator", "TransformerMixin")),
-                        ("sklearn.pipeline", ("make_pipeline",)), ("sklearn.linear_model", ("LinearRegression",))):
-        try:
-            __import__(name)
-        except ImportError:
-            module = types.ModuleType(name)
-            for attr in attrs:
-                setattr(module, attr, type(attr, (), {}))
-            sys.modules[name] = module
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples" / "racebench-tumref"))
+from racebench_tumref.child import install_stand_ins  # noqa: E402  (the same stand-ins as the tumref plugin)
 
 
 def main(track: str, out: str):
     ref_dir = os.environ["REFERENCE_DIR"]
     sys.path[:0] = [p for p in (os.environ.get("TPH_DIR"), ref_dir) if p]
-    _stand_ins()
+    install_stand_ins()
     import helper_funcs_glob
     import opt_mintime_traj
 

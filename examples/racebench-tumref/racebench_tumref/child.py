@@ -32,7 +32,7 @@ from racebench_tumref.seedmap import seeded_x0
 REFERENCE_MODULE = "opt_mintime_traj.src.opt_mintime"
 
 
-def _stand_ins() -> None:
+def install_stand_ins() -> None:
     """Empty quadprog and sklearn modules where the real ones are missing: the reference's
     package imports its min-curvature and friction-map code, which the minimum-time path with
     constant friction never calls."""
@@ -134,7 +134,7 @@ def main(job_dir: Path) -> None:
         out.write_text(json.dumps({k: v for k, v in record.items() if not k.startswith("_")}))
 
     sys.path[:0] = [p for p in (job["tph_dir"], job["ref_dir"]) if p]
-    _stand_ins()
+    install_stand_ins()
     import casadi
     import helper_funcs_glob
     import opt_mintime_traj  # noqa: F401  (registers the module below)
