@@ -64,8 +64,10 @@ class TrainConfig:
         return d
 
 
-VARIANT_DEFAULTS = {"direct": dict(channels=32, lr=3e-3, epochs=60, augment=("mirror",))}
-"""Where a variant's defaults differ from :class:`TrainConfig`'s (those of the autoregressive ones)."""
+VARIANT_DEFAULTS = {"direct": dict(channels=32, lr=3e-3, epochs=100, augment=("mirror",), corridor=True)}
+"""Where a variant's defaults differ from :class:`TrainConfig`'s (those of the autoregressive ones). The
+direct ones are those of its shipped checkpoints: corridor-aware output and 100 epochs, chosen over
+150 epochs on the validation tracks (docs/f1nn.md, "The shipped checkpoints")."""
 
 
 def train_config(variant: str, **options) -> TrainConfig:

@@ -59,6 +59,19 @@ def test_shipped_checkpoints_are_small_consistent_and_hold_every_track_out():
 
 
 @pytest.mark.skipif(not SHIPPED, reason="no checkpoints shipped in racebench/f1nn/checkpoints")
+def test_shipped_checkpoints_were_trained_with_bench_trains_defaults():
+    """``bench train --install`` remakes what is shipped: each checkpoint's stored training
+    settings are its variant's defaults (the direct ones: corridor-aware output, 100 epochs)."""
+    from racebench.f1nn.config import train_config
+
+    for path in SHIPPED:
+        ck = load_checkpoint(path)
+        stored, default = ck.meta["train"], train_config(ck.variant).to_dict()
+        assert {k: v for k, v in stored.items() if v != default[k]} == {}, path.name
+    assert load_checkpoint(select.CHECKPOINT_DIR / "direct-all.pt").meta["train"]["corridor"] is True
+
+
+@pytest.mark.skipif(not SHIPPED, reason="no checkpoints shipped in racebench/f1nn/checkpoints")
 def test_shipped_model_on_the_roboracer_track(roboracer):
     from racebench.plugins.tracks.builtin import BuiltinTracks
 

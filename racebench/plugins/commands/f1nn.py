@@ -83,8 +83,9 @@ def _check_stride(stride: int, tracks: dict) -> None:
               help="dataset folder (default: $RACEBENCH_DATASET or <cache>/datasets/f1-expert)")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="output folder (default: <cache>/f1nn/train)")
-@click.option("--corridor-output", is_flag=True,
-              help="direct: d = corridor centre + tanh(y) × (half width − 1.25 m), never outside (docs/f1nn.md)")
+@click.option("--corridor-output/--plain-output", default=None,
+              help="direct: d = corridor centre + tanh(y) × (half width − 1.25 m), never outside, or d = the "
+                   "network's output (default: corridor, as the shipped checkpoints; docs/f1nn.md)")
 @click.option("--install", is_flag=True, help="copy the checkpoints into the package (racebench/f1nn/checkpoints)")
 def train(variant, history, future, target, epochs, stride, augment, history_noise_m, seed, folds,
           no_all_tracks, dataset_dir, out_dir, corridor_output, install):
@@ -113,7 +114,7 @@ def train(variant, history, future, target, epochs, stride, augment, history_noi
     for v in variants:
         cfg = train_config(v, history=history, future=future, target=target, epochs=epochs, stride=stride,
                            augment=_augment(augment), history_noise_m=history_noise_m, seed=seed,
-                           corridor=True if corridor_output else None)
+                           corridor=corridor_output)
         with Steps(console, n_models * cfg.epochs, v, every=cfg.epochs) as steps:  # in a log: a line per model
 
             def on_epoch(fold, row):
