@@ -229,13 +229,13 @@ class _ClarabelQP:
         self.solves = 0
         """Clarabel solves so far (a screened QP may take more than one)."""
         self.builds = 0
+        """Clarabel solvers built so far (the other solves went through ``update``)."""
         self.active = None
         """(upper, lower) bounds active in the last answer (masks): the next exact QP's guess."""
         self._active_exact = False
         self.guess = guess
         self.guesses = [0, 0]
         """``guess``: equality QPs solved, and QPs they solved."""
-        """Clarabel solvers built so far (the other solves went through ``update``)."""
         self.timings_s = {"qp_assembly": 0.0, "clarabel_setup": 0.0, "clarabel_solve": 0.0}
         """Where a call's QP time goes, summed over its QPs: building P, q, A, b from the
         linearization; Clarabel's constructor (equilibration, KKT ordering and symbolic
@@ -312,12 +312,7 @@ class _ClarabelQP:
             solver = clarabel.DefaultSolver(self._p.with_data(p_data), q, sub, b[rows], cones, settings)
             self.builds += 1
             self._held = (near_u.copy(), near_l.copy(), solver) if self.reuse else None
-        t2 = time.perf_counter()
-        sol = solver.solve()
-        self.solves += 1
-        self.timings_s["clarabel_setup"] += t2 - t1
-        self.timings_s["clarabel_solve"] += time.perf_counter() - t2
-        status = str(sol.status).split(".")[-1]
+        sol, status = self._solve(solver, t1)
         x = np.asarray(sol.x)
         # active bounds of the answer: slack below multiplier (interior-point identification)
         sl, zl = np.asarray(sol.s)[2 * n:], np.asarray(sol.z)[2 * n:]
@@ -347,13 +342,8 @@ class _ClarabelQP:
             solver = clarabel.DefaultSolver(self._p.with_data(p_data), q, _row_subset(a_mat, rows), b[rows],
                                             [clarabel.ZeroConeT(len(rows))], _settings(self.qp_max_iter))
             self.builds += 1
-            t2 = time.perf_counter()
-            sol = solver.solve()
-            self.solves += 1
+            sol, status = self._solve(solver, t1)
             self.guesses[0] += 1
-            self.timings_s["clarabel_setup"] += t2 - t1
-            self.timings_s["clarabel_solve"] += time.perf_counter() - t2
-            status = str(sol.status).split(".")[-1]
             if status not in _OK_STATUSES:
                 return None
             x = np.asarray(sol.x)
@@ -375,6 +365,15 @@ class _ClarabelQP:
             else:  # then optimality: bounds pulling the wrong way leave
                 au, al = au & ~neg_u, al & ~neg_l
         return None
+
+    def _solve(self, solver, t_setup: float):
+        """Clarabel's solution and status; the time since ``t_setup`` counts as its set-up."""
+        t_solve = time.perf_counter()
+        sol = solver.solve()
+        self.solves += 1
+        self.timings_s["clarabel_setup"] += t_solve - t_setup
+        self.timings_s["clarabel_solve"] += time.perf_counter() - t_solve
+        return sol, str(sol.status).split(".")[-1]
 
     def _fits(self, held, near_u, near_l) -> bool:
         """Whether the held solver's bound rows include the requested ones and are not many more
@@ -407,7 +406,6 @@ GUESS_TOL_Z, GUESS_TOL_M = 1e-9, 1e-9
 GUESS_ROUNDS, GUESS_FAR_M, GUESS_MAX_JOIN = 2, 0.1, 8
 """``active_guess``: equality QPs per QP at most; give up when the answer crosses a bound by more
 than GUESS_FAR_M m or more than GUESS_MAX_JOIN bounds would join."""
-"""Screened solves of one QP before it is solved with all bounds (docs/mincurv.md)."""
 
 
 _J_KEYS = ("a0", "a1", "x0", "x1", "y0", "y1")
@@ -512,8 +510,8 @@ _CACHE_SIZE = 8
 
 def _qp_for(backend: str, n: int, qp_max_iter: int, reuse: bool = False, guess: bool = False):
     """The QP for (backend, N). Clarabel: built per call (keeping its sparsity pattern between
-    calls saved 3 %, within the noise; reusing a solver through ``update`` saved nothing and made
-    results depend on what ran before: docs/mincurv.md). cvxpy: the compiled DPP problem is
+    calls saved 3 %, within the noise; a solver reused through ``update`` lives within one call
+    only, ``reuse``, and saved nothing: docs/mincurv.md). cvxpy: the compiled DPP problem is
     kept per N (structure only, no solver state), since compiling costs more than a solve."""
     if backend == "clarabel":
         return _ClarabelQP(n, qp_max_iter, reuse, guess)

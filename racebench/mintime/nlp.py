@@ -529,16 +529,8 @@ class Transcription:
         w = np.asarray(sol["x"]).ravel()
         x, u, xc = self.unpack(w)
         evals = sum(float(v) for k, v in st.items() if k.startswith("t_wall_nlp_"))
-        its = st.get("iterations", {})
-        keys = [("objective", "obj"), ("inf_pr", "inf_pr"), ("inf_du", "inf_du"), ("mu", "mu"),
-                ("d_norm", "d_norm"), ("regularization", "regularization_size"),
-                ("alpha_pr", "alpha_pr"), ("alpha_du", "alpha_du"), ("ls_trials", "ls_trials")]
-        n_hist = len(its.get("obj", []))
-        history = [
-            {"iteration": i, **{out: float(its[src][i]) for out, src in keys if src in its},
-             "restoration": float(bool(its.get("restoration", [False] * n_hist)[i]))}
-            for i in range(n_hist)
-        ]
+        history = ipopt_history(st.get("iterations", {}))
+        n_hist = len(history)
         return NlpSolution(
             x=x, u=u, xc=xc, lap_time_s=float(self.lap_time_fn(w)), objective=float(sol["f"]),
             return_status=str(st.get("return_status", "unknown")), success=bool(st.get("success", False)),
@@ -546,3 +538,17 @@ class Transcription:
             timings_s={"ipopt": wall, "function_evals": evals, "ipopt_without_evals": max(wall - evals, 0.0)},
             w=w, lam_g=np.asarray(sol["lam_g"]).ravel(), lam_x=np.asarray(sol["lam_x"]).ravel(),
         )
+
+
+HISTORY_KEYS = (("objective", "obj"), ("inf_pr", "inf_pr"), ("inf_du", "inf_du"), ("mu", "mu"),
+                ("d_norm", "d_norm"), ("regularization", "regularization_size"),
+                ("alpha_pr", "alpha_pr"), ("alpha_du", "alpha_du"), ("ls_trials", "ls_trials"))
+"""racebench's history column ← the per-iteration statistic CasADi's IPOPT interface records."""
+
+
+def ipopt_history(iterations: dict) -> list[dict]:
+    """IPOPT's per-iteration statistics (CasADi's ``stats()["iterations"]``) as history rows."""
+    count = len(iterations.get("obj", []))
+    restoration = iterations.get("restoration", [False] * count)
+    return [{"iteration": i, **{out: float(iterations[src][i]) for out, src in HISTORY_KEYS if src in iterations},
+             "restoration": float(bool(restoration[i]))} for i in range(count)]

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from racebench.mintime.nlp import ipopt_history
 from racebench_tumref.seedmap import seeded_x0
 
 REFERENCE_MODULE = "opt_mintime_traj.src.opt_mintime"
@@ -73,25 +74,12 @@ class SeededSolver:
         sol = self._solver(**kwargs)
         stats = self._solver.stats()
         self._record["stats"] = {k: v for k, v in stats.items() if isinstance(v, (str, int, float, bool))}
-        self._record["history"] = history(stats.get("iterations", {}))
+        self._record["history"] = ipopt_history(stats.get("iterations", {}))
         self._on_stats()
         return sol
 
     def __getattr__(self, name):
         return getattr(self._solver, name)
-
-
-HISTORY_KEYS = (("objective", "obj"), ("inf_pr", "inf_pr"), ("inf_du", "inf_du"), ("mu", "mu"),
-                ("d_norm", "d_norm"), ("regularization", "regularization_size"),
-                ("alpha_pr", "alpha_pr"), ("alpha_du", "alpha_du"), ("ls_trials", "ls_trials"))
-"""racebench's history column ← CasADi's per-iteration statistic (as ``mintime`` records them)."""
-
-
-def history(iterations: dict) -> list[dict[str, float]]:
-    """IPOPT's per-iteration statistics as racebench history rows."""
-    count = len(iterations.get("obj", []))
-    return [{"iteration": float(i), **{out: float(iterations[src][i]) for out, src in HISTORY_KEYS if src in iterations},
-             "restoration": float(bool(iterations.get("restoration", [False] * count)[i]))} for i in range(count)]
 
 
 def seed_on_reference(reftrack: np.ndarray, normvec: np.ndarray, h_m: float, seed_xy: np.ndarray):
