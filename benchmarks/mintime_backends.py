@@ -2,13 +2,16 @@
 
     python benchmarks/mintime_backends.py                       # Spielberg, 3 m, tum-racecar
     python benchmarks/mintime_backends.py --steps 12 6 3 1.5    # growth table per backend
+    python benchmarks/mintime_backends.py --steps 12 6 3 1.5 --backends ipopt ipopt-vm   # compiled vs VM
     python benchmarks/mintime_backends.py --backends fatrop --steps 6 --stall 60
     python benchmarks/mintime_backends.py --from-optimum --steps 12 6 3 1.5
     python benchmarks/mintime_backends.py --track circle --steps 8 4 2       # where fatrop converges
     python benchmarks/mintime_backends.py --track builtin:hairpin --vehicle f1 --steps 40 20 --fatrop-max-iter 500
 
 ``--track``: a TUM database track by name, ``builtin:NAME`` (racebench's generated tracks) or
-``circle`` (radius 40 m, 5 m half width, the test suite's circle).
+``circle`` (radius 40 m, 5 m half width, the test suite's circle). Backends: ``ipopt`` and
+``fatrop`` with the default ``compile=auto`` (derivatives compiled to C from 300 intervals),
+``ipopt-vm`` / ``fatrop-vm`` in CasADi's virtual machine (``compile=off``).
 
 Every case runs in its own Python process (so its peak memory, ``ru_maxrss`` of the process and
 of the fatrop child it forks, is that case's alone): track import → solve → CSV export, the
@@ -69,8 +72,8 @@ def one_case(track: str, vehicle: str, backend: str, step_m: float, stall_s: flo
     trk = load_track(track, step_m)
     veh = load_vehicle(VEHICLES / f"{vehicle}.toml")
     solver = MintimeSolver()
-    opts = {"step_m": f"{step_m:g}", "nlp_solver": backend, "verify": "false", "fatrop_stall_s": f"{stall_s:g}",
-            "max_time_s": f"{MAX_S:g}"}
+    opts = {"step_m": f"{step_m:g}", "nlp_solver": backend.removesuffix("-vm"), "verify": "false",
+            "fatrop_stall_s": f"{stall_s:g}", "max_time_s": f"{MAX_S:g}", "compile": "off" if backend.endswith("-vm") else "auto"}
     if fatrop_max_iter:
         opts["fatrop.max_iter"] = str(fatrop_max_iter)
     result = solver.solve(Raceline(trk, np.zeros(trk.n_points)), veh, resolve(solver, opts))
@@ -150,6 +153,23 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join([head, *body, *([""] + notes if notes else [])])
 
 
+def growth_fits(rows: list[dict]) -> str:
+    """Per backend whose own answer was used on ≥ 2 grids: time per iteration ∝ N^p (least squares in logs)."""
+    import numpy as np
+
+    lines = []
+    for backend in dict.fromkeys(r["backend"] for r in rows):
+        own = [r for r in rows if r["backend"] == backend and r["answer_by"] == backend.removesuffix("-vm")
+               and r["iterations"] > 0]
+        if len(own) >= 2:
+            n = np.log([r["intervals"] for r in own])
+            p_it = np.polyfit(n, np.log([r["per_iteration_ms"] for r in own]), 1)[0]
+            p_mem = np.polyfit(n, np.log([r["peak_rss_mb"] for r in own]), 1)[0]
+            lines.append(f"- {backend}: time per iteration ∝ N^{p_it:.2f}, peak memory ∝ N^{p_mem:.2f} "
+                         f"(N = {own[0]['intervals']} … {own[-1]['intervals']})")
+    return "\n".join(lines)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--track", default="Spielberg")
@@ -181,7 +201,7 @@ def main():
             got = json.loads(out.stdout.strip().splitlines()[-1])
             rows += got if isinstance(got, list) else [got]
             print(f"done: {backend} {step:g} m", file=sys.stderr, flush=True)
-    print(markdown_optimum(rows) if args.from_optimum else markdown(rows))
+    print(markdown_optimum(rows) if args.from_optimum else markdown(rows) + "\n\n" + growth_fits(rows))
     if args.out:
         args.out.write_text(json.dumps(rows, indent=1))
 

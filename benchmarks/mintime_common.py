@@ -53,17 +53,19 @@ def timed_run(track_name: str, vehicle: str, options: dict, seed: str = "cl", ou
         "lap_time_s": result.raceline.lap_time_s if result.raceline is not None else np.nan,
         "kamm_max": result.metrics.get("verify_kamm_max", np.nan),
         "load": 0.5 * (load_before + os.getloadavg()[0]),
+        "answer_by": "fatrop" if result.metrics.get("nlp_solver_fatrop") else "ipopt", "message": result.message or "",
     }
 
 
 def markdown(rows: list[dict], label) -> str:
-    head = ("| config | intervals | iterations | build s | IPOPT s | of which evals s | whole run s "
+    head = ("| config | intervals | iterations | build s | of which compile s | IPOPT s | of which evals s | whole run s "
             "| lap time s | max friction use (fine grid) | load avg | status |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|")
+            "|---|---|---|---|---|---|---|---|---|---|---|---|")
     body = [
-        f"| {label(r)} | {r['intervals']} | {r['iterations']} | {r['build_s']:.2f} | {r['ipopt_s']:.1f} | "
+        f"| {label(r)} | {r['intervals']} | {r['iterations']} | {r['build_s']:.2f} | {r.get('compile_s', float('nan')):.2f} | {r['ipopt_s']:.1f} | "
         f"{r['evals_s']:.1f} | {r['wall_s']:.1f} | {r['lap_time_s']:.3f} | {r['kamm_max']:.3f} | "
         f"{r['load']:.1f} | {r['status']} |"
         for r in rows
     ]
-    return "\n".join([head, *body])
+    notes = [f"- {label(r)}: {r['message']}" for r in rows if r.get("message")]
+    return "\n".join([head, *body, *([""] + notes if notes else [])])
