@@ -128,10 +128,32 @@ def min_curvature(
             raise InputError(f"track {track.name}: lower bound above upper bound at s = {track.s_m[bad[0]]:.1f} m")
     lb, ub = frame_bounds(track, lb, ub, min_spacing_ratio)
     n = track.n_points
-    alpha = np.zeros(n)
+    exact = linearization == "exact"
+    iqp = dict(weighted=weighted, max_iterations=int(max_iterations), tol_radpm=tol_radpm, backend=backend,
+               qp_max_iter=int(qp_max_iter), exact=exact, screen_m=screen_m, early_tol=early_tol,
+               early_step_m=early_step_m, reuse_solver=bool(reuse_solver), active_guess=bool(active_guess))
+    alpha0 = np.zeros(n)
+    alpha, lin, cost, k, converged, status, stop, history, timings, qp = _iqp(track, lb, ub, alpha0, **iqp)
+    timings["linearize"] = timings["jacobian"] + timings["step_control"]
+    timings.update(getattr(qp, "timings_s", {}))  # the Clarabel backend's split of "qp"
+    timings["total"] = time.perf_counter() - t_start
+    return MinCurvResult(
+        d_m=alpha, kappa_radpm=lin.kappa_radpm, objective=cost, iterations=k,
+        converged=converged, solver_status=status, lower_m=lb, upper_m=ub, timings_s=timings,
+        history=history, stop_reason=stop,
+    )
+
+
+def _iqp(track: Track, lb: np.ndarray, ub: np.ndarray, alpha0: np.ndarray, *, weighted: bool, max_iterations: int,
+         tol_radpm: float, backend: str, qp_max_iter: int, exact: bool, screen_m: float, early_tol: float,
+         early_step_m: float, reuse_solver: bool, active_guess: bool):
+    """The IQP from the line ``alpha0`` (see :func:`min_curvature`): (α, its linearization, its cost,
+    QPs solved, converged, Clarabel's last status, the stop reason, history, timings, the QP object)."""
+    n = track.n_points
+    alpha = alpha0
     lin, cost = _true_cost(track, alpha, weighted)
     t0 = time.perf_counter()
-    qp = _qp_for(backend, n, int(qp_max_iter), bool(reuse_solver), bool(active_guess))
+    qp = _qp_for(backend, n, qp_max_iter, reuse_solver, active_guess)
     timings = {"setup": time.perf_counter() - t0, "jacobian": 0.0, "step_control": 0.0, "qp": 0.0}
     history: list[dict[str, float]] = [
         {"iteration": 0, "objective": cost, "dkappa_max_radpm": float("nan"),
@@ -139,9 +161,8 @@ def min_curvature(
          "qp_tol": 0.0, "qp_builds": 0}
     ]
     converged, status, k, stop, last_step = False, "", 0, "iteration cap", 0.0
-    exact = linearization == "exact"
     tight = False  # once a QP is solved to Clarabel's full tolerance, all later ones are
-    for k in range(1, int(max_iterations) + 1):
+    for k in range(1, max_iterations + 1):
         t0 = time.perf_counter()
         qd = _qp_data(track, lin, alpha, lb, ub, weighted, exact=exact)
         timings["jacobian"] += time.perf_counter() - t0
@@ -149,7 +170,7 @@ def min_curvature(
         # after the first QP: the bounds within screen_m + the last step of the line (Clarabel)
         screen = (alpha, screen_m + last_step) if k > 1 and screen_m > 0 and backend == "clarabel" else None
         # inexact QPs while the line still moves by metres: it is re-linearized anyway (Clarabel)
-        loose = (early_tol > 0 and backend == "clarabel" and exact and not tight and k < int(max_iterations)
+        loose = (early_tol > 0 and backend == "clarabel" and exact and not tight and k < max_iterations
                  and (k == 1 or last_step > early_step_m))
         tol = early_tol if loose else None
         tight = tight or not loose
@@ -204,11 +225,4 @@ def min_curvature(
             break
     else:
         stop = "iteration cap"
-    timings["linearize"] = timings["jacobian"] + timings["step_control"]
-    timings.update(getattr(qp, "timings_s", {}))  # the Clarabel backend's split of "qp"
-    timings["total"] = time.perf_counter() - t_start
-    return MinCurvResult(
-        d_m=alpha, kappa_radpm=lin.kappa_radpm, objective=cost, iterations=k,
-        converged=converged, solver_status=status, lower_m=lb, upper_m=ub, timings_s=timings,
-        history=history, stop_reason=stop,
-    )
+    return alpha, lin, cost, k, converged, status, stop, history, timings, qp
