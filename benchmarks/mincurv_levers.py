@@ -1,13 +1,29 @@
 """Issue 26's levers for the minimum-curvature line, interleaved in one process, per TUM track.
 
     RACEBENCH_DATA=../shared/data python benchmarks/mincurv_levers.py [--rounds 2] [--tracks Spielberg,Monza]
+        [--variants default,coarse2,osqp]
 
-Variants (``min_curvature(track, 2.5)``, ``mc``'s defaults, 2 m step): today's default, one
-Clarabel solver per call reused through ``update`` (``reuse_solver``; the fraction of extra bound
-rows it may carry, ``REUSE_ROWS_RATIO``, 0.3 and unlimited), the equality-QP guess from the last
-exact answer's active bounds (``active_guess``), and both. Each track runs every variant in turn,
-``rounds`` times; per variant: CPU time (``time.process_time``, best per track over the rounds)
-median, max and sum over the tracks, Clarabel iterations, QPs and solvers built, and the largest
+Variants (``min_curvature(track, 2.5)``, ``mc``'s defaults, 2 m step), by key:
+
+- ``default``: today's path.
+- second round: ``reuse03`` / ``reuse_all`` (one Clarabel solver per call reused through
+  ``update``; ``REUSE_ROWS_RATIO`` 0.3 / unlimited), ``guess`` (the equality-QP guess from the last
+  exact answer's active bounds, ``active_guess``), ``both`` (the two, ratio 0.3).
+- third round (coarse-to-fine, OSQP): ``coarse2`` / ``coarse3``: the IQP first on the track
+  resampled at 2× / 3× the step (every 2nd / 3rd point's spacing), the bounds interpolated onto
+  it, converged as usual; its line (periodic cubic spline in s) is the start (``start_m``) of
+  the full-grid IQP, which then converges as today. ``coarse2_early``: the coarse IQP only
+  until its curvature changes by < 0.05 rad/m (its big moves). ``osqp``: each exact QP after
+  an exact one solved by OSQP (1.1, ADMM, eps 1e-4, ``polishing``: the exact solution of the
+  active set it found) warm-started from the previous exact QP's primal and dual answer,
+  deterministic (fixed ``adaptive_rho_interval``); when polishing fails, Clarabel solves that QP
+  as today (a prototype on ``_ClarabelQP``'s assembly, not in racebench).
+- ``screen02`` / ``screen01``: fewer bound rows in the QPs after the first (``screen_m`` 0.2 / 0.1 m
+  instead of 0.5 m; more QPs may need a second solve).
+
+Each track runs every variant in turn, ``rounds`` times; per variant: CPU time
+(``time.process_time``, best per track over the rounds) median, max and sum over the tracks,
+Clarabel iterations, QPs (coarse ones in brackets) and Clarabel solvers built, and the largest
 distance of the line and relative objective difference from the default's. Prints a markdown
 table with the machine's load average.
 """
@@ -20,56 +36,211 @@ import time
 
 import numpy as np
 
-VARIANTS = {
-    "default": ({}, None),
-    "reuse_solver (ratio 0.3)": ({"reuse_solver": True}, 0.3),
-    "reuse_solver (unlimited rows)": ({"reuse_solver": True}, 1e9),
-    "active_guess": ({"active_guess": True}, None),
-    "both (ratio 0.3)": ({"reuse_solver": True, "active_guess": True}, 0.3),
-}
+COARSE_EARLY_TOL_RADPM = 0.05
+"""``coarse2_early``: the coarse IQP stops once its curvature changes by less than this."""
+OSQP_SETTINGS = dict(verbose=False, polishing=True, eps_abs=1e-4, eps_rel=1e-4, adaptive_rho_interval=25,
+                     max_iter=4000, polish_refine_iter=3, warm_starting=True, time_limit=1e10)
+"""OSQP for the ``osqp`` variant; ``adaptive_rho_interval`` fixed (0 would time the set-up: not
+deterministic), ``time_limit`` effectively off."""
+
+
+def _kkt_ok(alpha, y, lb, ub, tol: float = 1e-9) -> bool:
+    """Whether a polished OSQP answer is the QP's optimum: OSQP accepts a polished answer whose
+    residuals beat ADMM's, but its residuals do not check the multipliers' signs; here every
+    bound holds and a bound's multiplier pushes the right way (y ≥ 0 on ub, ≤ 0 on lb)."""
+    inside = np.all(alpha <= ub + tol) and np.all(alpha >= lb - tol)
+    wrong = ((alpha >= ub - tol) & (y < -tol)) | ((alpha <= lb + tol) & (y > tol))
+    return bool(inside and not wrong.any())
+
+
+def _osqp_qp_class():
+    """``_ClarabelQP`` whose exact QPs after an exact one go to OSQP, warm-started (``osqp`` variant)."""
+    import osqp
+    import scipy.sparse as sp
+
+    import racebench.mincurv.qp as qpm
+
+    class OsqpQP(qpm._ClarabelQP):
+        def __init__(self, *args):
+            super().__init__(*args)
+            self.prev = None  # (x, y) of the last exact answer, in OSQP's form
+            self.osqp = [0, 0, 0]  # QPs tried, polished (kept), ADMM iterations
+
+        def solve(self, qd, screen=None, tol=None):
+            if tol is not None or self.prev is None:
+                return super().solve(qd, screen, tol)
+            n = self.n
+            t0 = time.perf_counter()
+            ones = np.ones(n)
+            a_data = self._a.data(np.concatenate([
+                qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
+                qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up, ones, -ones]))
+            blocks = qpm._stacked(qd.blocks)
+            p_data = self._p.data(sum((2.0 * j[qpm._PAIRS[0]] * j[qpm._PAIRS[1]]).ravel() for j, _ in blocks))
+            q = np.bincount(self._vars.ravel(), weights=sum(2.0 * j * e for j, e in blocks).ravel(),
+                            minlength=3 * n)
+            q[:n] += qd.q_alpha
+            # OSQP's l ≤ A z ≤ u: the 2N spline rows (l = u) and one row per α (lb ≤ α ≤ ub)
+            a3 = sp.csc_matrix(self._a.with_data(a_data).tocsr()[:3 * n])
+            solver = osqp.OSQP()
+            solver.setup(self._p.with_data(p_data), q, a3, np.concatenate([qd.rx, qd.ry, qd.lb]),
+                         np.concatenate([qd.rx, qd.ry, qd.ub]), **OSQP_SETTINGS)
+            solver.warm_start(x=self.prev[0], y=self.prev[1])
+            t1 = time.perf_counter()
+            res = solver.solve()
+            self.timings_s["clarabel_setup"] += t1 - t0
+            self.timings_s["clarabel_solve"] += time.perf_counter() - t1
+            self.osqp[0] += 1
+            self.solves += 1
+            self.osqp[2] += int(res.info.iter)
+            if res.info.status_polish != 1 or not _kkt_ok(res.x[:n], res.y[2 * n:], qd.lb, qd.ub):
+                # not polished, or polished on a wrong active set: not the optimum, Clarabel decides
+                self.prev = None
+                return super().solve(qd, screen, tol)
+            self.osqp[1] += 1
+            self.prev = (res.x, res.y)
+            return res.x[:n], res.x[n:2 * n], res.x[2 * n:], "Solved", 0
+
+        def _clarabel(self, p_data, q, a_mat, b, near_u, near_l, tol=None):
+            out = super()._clarabel(p_data, q, a_mat, b, near_u, near_l, tol)
+            if tol is None:  # keep the exact answer as OSQP's warm start: y = z_eq, z_ub − z_lb
+                n, sol = self.n, self._sol
+                z = np.asarray(sol.z)
+                zu, zl = np.zeros(n), np.zeros(n)
+                nu = int(near_u.sum())
+                zu[near_u], zl[near_l] = z[2 * n:2 * n + nu], z[2 * n + nu:]
+                self.prev = (np.asarray(sol.x), np.concatenate([z[:2 * n], zu - zl]))
+            return out
+
+        def _solve(self, solver, t_setup):
+            sol, status = super()._solve(solver, t_setup)
+            self._sol = sol
+            return sol, status
+
+    return OsqpQP
+
+
+def _coarse(track, width_m: float, factor: int, tol_radpm: float | None):
+    """The IQP on the track resampled at ``factor`` × its step, then from that line on the full grid."""
+    from scipy.interpolate import CubicSpline
+
+    from racebench import mincurv as mc
+
+    lb, ub = mc.frame_bounds(track, *mc.offset_bounds(track, width_m), mc.DEFAULT_MIN_SPACING_RATIO)
+    coarse = track.resampled(factor * track.step_m)
+    s_closed = np.append(track.s_m, track.length_m)
+    bounds = tuple(np.interp(coarse.s_m, s_closed, np.append(b, b[0])) for b in (lb, ub))
+    kw = {} if tol_radpm is None else {"tol_radpm": tol_radpm}
+    res_c = mc.min_curvature(coarse, width_m, bounds_m=bounds, **kw)
+    d_c = np.append(res_c.d_m, res_c.d_m[0])
+    start = CubicSpline(np.append(coarse.s_m, coarse.length_m), d_c, bc_type="periodic")(track.s_m)
+    res = mc.min_curvature(track, width_m, start_m=start)
+    res.history[0]["coarse"] = res_c.history[1:]
+    return res
+
+
+def variants() -> dict:
+    """Key → (label, call(track, width) → MinCurvResult)."""
+    from racebench import mincurv as mc
+    import racebench.mincurv.qp as qp
+    import racebench.mincurv.solve as solve
+
+    def with_ratio(ratio, **kw):
+        def call(track, width):
+            ratio0, qp.REUSE_ROWS_RATIO = qp.REUSE_ROWS_RATIO, ratio
+            try:
+                return mc.min_curvature(track, width, **kw)
+            finally:
+                qp.REUSE_ROWS_RATIO = ratio0
+        return call
+
+    osqp_cls = None
+
+    def with_osqp(track, width):
+        nonlocal osqp_cls
+        osqp_cls = osqp_cls or _osqp_qp_class()
+        made = []
+
+        def qp_for(backend, n, qp_max_iter, reuse=False, guess=False):
+            made.append(osqp_cls(n, qp_max_iter, reuse, guess))
+            return made[-1]
+
+        qp_for0, solve._qp_for = solve._qp_for, qp_for
+        try:
+            res = mc.min_curvature(track, width)
+        finally:
+            solve._qp_for = qp_for0
+        res.history[0]["osqp"] = made[0].osqp
+        return res
+
+    return {
+        "default": ("default", lambda t, w: mc.min_curvature(t, w)),
+        "reuse03": ("reuse_solver (ratio 0.3)", with_ratio(0.3, reuse_solver=True)),
+        "reuse_all": ("reuse_solver (unlimited rows)", with_ratio(1e9, reuse_solver=True)),
+        "guess": ("active_guess", lambda t, w: mc.min_curvature(t, w, active_guess=True)),
+        "both": ("both (ratio 0.3)", with_ratio(0.3, reuse_solver=True, active_guess=True)),
+        "coarse2": ("coarse ×2 (4 m) IQP, then full grid", lambda t, w: _coarse(t, w, 2, None)),
+        "coarse3": ("coarse ×3 (6 m) IQP, then full grid", lambda t, w: _coarse(t, w, 3, None)),
+        "coarse2_early": (f"coarse ×2 until Δκ < {COARSE_EARLY_TOL_RADPM}, then full grid",
+                          lambda t, w: _coarse(t, w, 2, COARSE_EARLY_TOL_RADPM)),
+        "osqp": ("OSQP (warm, polished) for exact QPs after an exact one", with_osqp),
+        "screen02": ("screen_m 0.2 m", lambda t, w: mc.min_curvature(t, w, screen_m=0.2)),
+        "screen01": ("screen_m 0.1 m", lambda t, w: mc.min_curvature(t, w, screen_m=0.1)),
+    }
 
 
 def main() -> None:
-    from racebench import mincurv as mc
     from racebench.harness.machine import machine_info
     from racebench.harness.plugins import load_registry
-    import racebench.mincurv.qp as qp
 
+    every = variants()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tracks", default=None, help="comma-separated TUM names (default: all 21)")
     ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--variants", default=",".join(every), help=f"comma-separated keys of {', '.join(every)}")
     args = ap.parse_args()
+    keys = args.variants.split(",")
+    unknown = [k for k in keys if k not in every]
+    if unknown:
+        ap.error(f"unknown variant {unknown[0]!r} (known: {', '.join(every)})")
+    if "default" not in keys:
+        keys.insert(0, "default")
     reg = load_registry()
     width = reg.vehicle("f1").optimization_width_m
     names = args.tracks.split(",") if args.tracks else reg.track_providers["tum"].names()
     tracks = {n: reg.track_providers["tum"].load(n, 2.0) for n in names}
-    ratio0 = qp.REUSE_ROWS_RATIO
-    cpu = {v: {} for v in VARIANTS}
-    res = {v: {} for v in VARIANTS}
+    cpu = {v: {} for v in keys}
+    res = {v: {} for v in keys}
     load0 = os.getloadavg()[0]
     for _ in range(args.rounds):
         for name, track in tracks.items():
-            for v, (kw, ratio) in VARIANTS.items():
-                qp.REUSE_ROWS_RATIO = ratio0 if ratio is None else ratio
+            for v in keys:
                 c0 = time.process_time()
-                res[v][name] = mc.min_curvature(track, width, **kw)
+                res[v][name] = every[v][1](track, width)
                 cpu[v][name] = min(cpu[v].get(name, np.inf), time.process_time() - c0)
-    qp.REUSE_ROWS_RATIO = ratio0
     load1 = os.getloadavg()[0]
     info = machine_info()
     print(f"Machine: {info['cpu_count']} cores ({info['cpu']}), clarabel {info['version_clarabel']}; load average "
           f"(1 min) {load0:.2f} before, {load1:.2f} after; best CPU time of {args.rounds} interleaved rounds.\n")
-    print("| variant | CPU median s | CPU max s | CPU sum s | Clarabel it | QPs | solvers built | max Δd m (track) | max rel Δobjective |")
+    print("| variant | CPU median s | CPU max s | CPU sum s | Clarabel it | QPs (coarse) | solvers built | "
+          "max Δd m (track) | max rel Δobjective |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     base = res["default"]
-    for v in VARIANTS:
+    for v in keys:
         c = np.array([cpu[v][n] for n in names])
         hist = [h for n in names for h in res[v][n].history[1:]]
+        hist_c = [h for n in names for h in res[v][n].history[0].get("coarse", [])]
         dd = {n: float(np.max(np.abs(res[v][n].d_m - base[n].d_m))) for n in names}
         worst = max(names, key=dd.get)
         dobj = max(abs(res[v][n].objective / base[n].objective - 1) for n in names)
-        print(f"| {v} | {np.median(c):.3f} | {c.max():.3f} | {c.sum():.2f} | {sum(h['qp_iterations'] for h in hist)} | "
-              f"{len(hist)} | {sum(h['qp_builds'] for h in hist)} | {dd[worst]:.1e} ({worst}) | {dobj:.1e} |")
+        its = sum(h["qp_iterations"] for h in hist + hist_c)
+        qps = f"{len(hist)}" + (f" ({len(hist_c)})" if hist_c else "")
+        print(f"| {every[v][0]} | {np.median(c):.3f} | {c.max():.3f} | {c.sum():.2f} | {its} | {qps} | "
+              f"{sum(h['qp_builds'] for h in hist + hist_c)} | {dd[worst]:.1e} ({worst}) | {dobj:.1e} |")
+    if "osqp" in keys:
+        tried, kept, admm = np.sum([res["osqp"][n].history[0]["osqp"] for n in names], axis=0)
+        print(f"\nosqp: {tried} QPs tried with OSQP, {kept} polished and kept (the rest re-solved by "
+              f"Clarabel), {admm} ADMM iterations.")
 
 
 if __name__ == "__main__":

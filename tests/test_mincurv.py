@@ -83,6 +83,18 @@ def test_ring_line_is_the_outer_border_less_half_width_and_margin(radius_m, w_le
     assert np.allclose(flat.d_m, outer, atol=1e-6)
 
 
+def test_an_iqp_started_from_another_line_reaches_the_rings_known_answer():
+    # start_m (the coarse-to-fine lever's hook): from the inner limit, 2π/r rises to the start's
+    # cost, and the IQP still ends on the outer limit; out-of-bounds starts are clipped
+    track = circle(radius_m=50.0, w_left_m=5.0, w_right_m=5.0, n=314)
+    inner, outer = 4.0, -4.0
+    res = mc.min_curvature(track, width_m=2.0, min_spacing_ratio=0.0, start_m=np.full(314, 9.0))
+    assert res.history[0]["objective"] == pytest.approx(2 * np.pi / (50.0 - inner), rel=1e-3)
+    assert res.converged and np.allclose(res.d_m, outer, atol=1e-6)
+    with pytest.raises(InputError, match="track circle: start_m must be 314 finite offsets"):
+        mc.min_curvature(track, width_m=2.0, start_m=np.zeros(313))
+
+
 def test_frozen_model_on_a_ring_is_rejected_rather_than_raising_the_curvature():
     # Heilmeier's frozen-derivative model moves a ring's line inwards (more curvature): the
     # IQP measures the line's true cost and keeps the reference line instead

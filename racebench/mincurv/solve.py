@@ -74,6 +74,7 @@ def min_curvature(
     early_step_m: float = DEFAULT_EARLY_STEP_M,
     reuse_solver: bool = DEFAULT_REUSE_SOLVER,
     active_guess: bool = DEFAULT_ACTIVE_GUESS,
+    start_m: np.ndarray | None = None,
 ) -> MinCurvResult:
     """The minimum-curvature line on ``track`` for a vehicle ``width_m`` wide.
 
@@ -99,7 +100,9 @@ def min_curvature(
     solved to 1e-8, and an inexact QP never ends the IQP (0: every QP at 1e-8, the path before this option).
     ``reuse_solver`` and ``active_guess`` (Clarabel backend, both off: measured, no gain; see
     :class:`~racebench.mincurv.qp._ClarabelQP`) keep a Clarabel solver, or the last answer's active
-    bounds, between the QPs of one call. The same inputs give bit-identical results whatever ran before.
+    bounds, between the QPs of one call. ``start_m``: the IQP starts from this line (offsets on the
+    track grid, clipped to the bounds) instead of the reference line; its cost is the one that never
+    rises. The same inputs give bit-identical results whatever ran before.
     """
     if backend not in BACKENDS:
         raise InputError(f"unknown minimum-curvature backend '{backend}' (known: {', '.join(BACKENDS)})")
@@ -132,7 +135,14 @@ def min_curvature(
     iqp = dict(weighted=weighted, max_iterations=int(max_iterations), tol_radpm=tol_radpm, backend=backend,
                qp_max_iter=int(qp_max_iter), exact=exact, screen_m=screen_m, early_tol=early_tol,
                early_step_m=early_step_m, reuse_solver=bool(reuse_solver), active_guess=bool(active_guess))
-    alpha0 = np.zeros(n)
+    if start_m is None:
+        alpha0 = np.zeros(n)
+    else:
+        alpha0 = np.asarray(start_m, float)
+        if alpha0.shape != (n,) or not np.all(np.isfinite(alpha0)):
+            raise InputError(f"track {track.name}: start_m must be {n} finite offsets, one per grid point "
+                             f"(got shape {alpha0.shape})")
+        alpha0 = np.clip(alpha0, lb, ub)
     alpha, lin, cost, k, converged, status, stop, history, timings, qp = _iqp(track, lb, ub, alpha0, **iqp)
     timings["linearize"] = timings["jacobian"] + timings["step_control"]
     timings.update(getattr(qp, "timings_s", {}))  # the Clarabel backend's split of "qp"
