@@ -18,6 +18,8 @@ Variants (``min_curvature(track, 2.5)``, ``mc``'s defaults, 2 m step), by key:
   active set it found) warm-started from the previous exact QP's primal and dual answer,
   deterministic (fixed ``adaptive_rho_interval``); when polishing fails, Clarabel solves that QP
   as today (a prototype on ``_ClarabelQP``'s assembly, not in racebench).
+- ``kkt_guess``: ``active_guess`` with each equality QP one sparse LU (scipy, natural order on the
+  KKT interleaved per point) instead of a Clarabel solver (a prototype, not in racebench).
 - ``screen02`` / ``screen01``: fewer bound rows in the QPs after the first (``screen_m`` 0.2 / 0.1 m
   instead of 0.5 m; more QPs may need a second solve).
 
@@ -120,6 +122,111 @@ def _osqp_qp_class():
     return OsqpQP
 
 
+def _kkt_qp_class():
+    """``_ClarabelQP`` whose ``active_guess`` equality QPs are one sparse LU of their KKT system
+    (interleaved per point, natural order: banded apart from the periodic corners) instead of a
+    Clarabel solver (``kkt_guess`` variant)."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spl
+
+    import racebench.mincurv.qp as qpm
+
+    class KktQP(qpm._ClarabelQP):
+        def __init__(self, *args):
+            super().__init__(*args)
+            n = self.n
+            self._point = np.concatenate([np.tile(np.arange(n), 5), np.arange(n), np.arange(n)])
+            """The grid point of each unknown: α, M^x, M^y, the x and y spline rows, ub rows, lb rows."""
+            self.kkt = [0, 0, 0.0]  # KKT solves, QPs they solved, seconds
+
+        def _kkt_solve(self, p_data, q, a_mat, b, rows):
+            """(z, multipliers of ``rows``) of min ½zᵀPz + qᵀz s.t. A[rows] z = b[rows], or None."""
+            n = self.n
+            t0 = time.perf_counter()
+            p = self._p.with_data(p_data)
+            p_full = p + sp.triu(p, 1).T
+            e = qpm._row_subset(a_mat, rows)
+            kkt = sp.bmat([[p_full, e.T], [e, None]], format="csc")
+            rhs = np.concatenate([-q, b[rows]])
+            key = np.concatenate([self._point[:3 * n], self._point[3 * n + rows]])
+            kind = np.concatenate([np.repeat(np.arange(3), n), 3 + np.minimum(rows // n, 3)])
+            perm = np.lexsort((kind, key))
+            k_p = kkt[perm][:, perm].tocsc()
+            try:
+                x_p = spl.splu(k_p, permc_spec="NATURAL").solve(rhs[perm])
+            except RuntimeError:  # singular
+                return None
+            x = np.empty_like(x_p)
+            x[perm] = x_p
+            self.kkt[0] += 1
+            self.kkt[2] += time.perf_counter() - t0
+            if not np.all(np.isfinite(x)) or np.max(np.abs(kkt @ x - rhs)) > 1e-8 * max(1.0, np.max(np.abs(rhs))):
+                return None
+            return x[:3 * n], x[3 * n + 2 * n:]
+
+        def _equality_guess(self, p_data, q, a_mat, b, qd):
+            """As ``_ClarabelQP._equality_guess`` (same rounds and checks), each equality QP by one
+            KKT solve."""
+            n = self.n
+            au, al = (m.copy() for m in self.active)
+            for _ in range(qpm.GUESS_ROUNDS):
+                out = self._kkt_solve(p_data, q, a_mat, b, self._rows(au, al))
+                self.guesses[0] += 1
+                if out is None:
+                    return None
+                x, z = out
+                alpha = x[:n]
+                zu, zl = np.zeros(n), np.zeros(n)
+                nu = int(au.sum())
+                zu[au], zl[al] = z[:nu], z[nu:]
+                over_u = ~au & (alpha > qd.ub + qpm.GUESS_TOL_M)
+                over_l = ~al & (alpha < qd.lb - qpm.GUESS_TOL_M)
+                neg_u, neg_l = au & (zu < -qpm.GUESS_TOL_Z), al & (zl < -qpm.GUESS_TOL_Z)
+                far = max(float(np.max(alpha - qd.ub)), float(np.max(qd.lb - alpha)))
+                if not (over_u.any() or over_l.any() or neg_u.any() or neg_l.any()):
+                    self.guesses[1] += 1
+                    self.kkt[1] += 1
+                    self.active = (au, al)
+                    return alpha, x[n: 2 * n], x[2 * n:], "Solved", 0
+                if far > qpm.GUESS_FAR_M or int(over_u.sum() + over_l.sum()) > qpm.GUESS_MAX_JOIN:
+                    return None
+                if over_u.any() or over_l.any():
+                    au, al = au | over_u, al | over_l
+                else:
+                    au, al = au & ~neg_u, al & ~neg_l
+            return None
+
+    return KktQP
+
+
+def _with_qp_class(make_class, stat: str, **kw):
+    """``min_curvature`` with the QP object from ``make_class()`` (built once); its ``stat``
+    attribute is kept in ``history[0][stat]``."""
+    import racebench.mincurv.solve as solve
+    from racebench import mincurv as mc
+
+    cls = None
+
+    def call(track, width):
+        nonlocal cls
+        cls = cls or make_class()
+        made = []
+
+        def qp_for(backend, n, qp_max_iter, reuse=False, guess=False):
+            made.append(cls(n, qp_max_iter, reuse, guess))
+            return made[-1]
+
+        qp_for0, solve._qp_for = solve._qp_for, qp_for
+        try:
+            res = mc.min_curvature(track, width, **kw)
+        finally:
+            solve._qp_for = qp_for0
+        res.history[0][stat] = getattr(made[0], stat)
+        return res
+
+    return call
+
+
 def _coarse(track, width_m: float, factor: int, tol_radpm: float | None):
     """The IQP on the track resampled at ``factor`` × its step, then from that line on the full grid."""
     from scipy.interpolate import CubicSpline
@@ -143,7 +250,6 @@ def variants() -> dict:
     """Key → (label, call(track, width) → MinCurvResult)."""
     from racebench import mincurv as mc
     import racebench.mincurv.qp as qp
-    import racebench.mincurv.solve as solve
 
     def with_ratio(ratio, **kw):
         def call(track, width):
@@ -153,25 +259,6 @@ def variants() -> dict:
             finally:
                 qp.REUSE_ROWS_RATIO = ratio0
         return call
-
-    osqp_cls = None
-
-    def with_osqp(track, width):
-        nonlocal osqp_cls
-        osqp_cls = osqp_cls or _osqp_qp_class()
-        made = []
-
-        def qp_for(backend, n, qp_max_iter, reuse=False, guess=False):
-            made.append(osqp_cls(n, qp_max_iter, reuse, guess))
-            return made[-1]
-
-        qp_for0, solve._qp_for = solve._qp_for, qp_for
-        try:
-            res = mc.min_curvature(track, width)
-        finally:
-            solve._qp_for = qp_for0
-        res.history[0]["osqp"] = made[0].osqp
-        return res
 
     return {
         "default": ("default", lambda t, w: mc.min_curvature(t, w)),
@@ -183,7 +270,9 @@ def variants() -> dict:
         "coarse3": ("coarse ×3 (6 m) IQP, then full grid", lambda t, w: _coarse(t, w, 3, None)),
         "coarse2_early": (f"coarse ×2 until Δκ < {COARSE_EARLY_TOL_RADPM}, then full grid",
                           lambda t, w: _coarse(t, w, 2, COARSE_EARLY_TOL_RADPM)),
-        "osqp": ("OSQP (warm, polished) for exact QPs after an exact one", with_osqp),
+        "osqp": ("OSQP (warm, polished) for exact QPs after an exact one", _with_qp_class(_osqp_qp_class, "osqp")),
+        "kkt_guess": ("active_guess, each equality QP one sparse LU of its KKT",
+                      _with_qp_class(_kkt_qp_class, "kkt", active_guess=True)),
         "screen02": ("screen_m 0.2 m", lambda t, w: mc.min_curvature(t, w, screen_m=0.2)),
         "screen01": ("screen_m 0.1 m", lambda t, w: mc.min_curvature(t, w, screen_m=0.1)),
     }
@@ -237,6 +326,10 @@ def main() -> None:
         qps = f"{len(hist)}" + (f" ({len(hist_c)})" if hist_c else "")
         print(f"| {every[v][0]} | {np.median(c):.3f} | {c.max():.3f} | {c.sum():.2f} | {its} | {qps} | "
               f"{sum(h['qp_builds'] for h in hist + hist_c)} | {dd[worst]:.1e} ({worst}) | {dobj:.1e} |")
+    if "kkt_guess" in keys:
+        solves, kept, secs = np.sum([res["kkt_guess"][n].history[0]["kkt"] for n in names], axis=0)
+        print(f"\nkkt_guess: {solves:.0f} KKT solves ({secs / max(solves, 1) * 1e3:.1f} ms each), "
+              f"{kept:.0f} QPs solved by them (the rest by Clarabel as usual).")
     if "osqp" in keys:
         tried, kept, admm = np.sum([res["osqp"][n].history[0]["osqp"] for n in names], axis=0)
         print(f"\nosqp: {tried} QPs tried with OSQP, {kept} polished and kept (the rest re-solved by "
