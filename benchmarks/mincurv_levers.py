@@ -18,6 +18,8 @@ Variants (``min_curvature(track, 2.5)``, ``mc``'s defaults, 2 m step), by key:
   active set it found) warm-started from the previous exact QP's primal and dual answer,
   deterministic (fixed ``adaptive_rho_interval``); when polishing fails, Clarabel solves that QP
   as today (a prototype on ``_ClarabelQP``'s assembly, not in racebench).
+- ``reuse_loose``: ``reuse_solver`` (unlimited rows) for the loose (``early_tol``) QPs only: they
+  go through the first QP's solver and ``update``; each exact QP gets a fresh solver as today.
 - ``kkt_guess``: ``active_guess`` with each equality QP one sparse LU (scipy, natural order on the
   KKT interleaved per point) instead of a Clarabel solver (a prototype, not in racebench).
 - ``screen02`` / ``screen01``: fewer bound rows in the QPs after the first (``screen_m`` 0.2 / 0.1 m
@@ -199,6 +201,26 @@ def _kkt_qp_class():
     return KktQP
 
 
+def _reuse_loose_class():
+    """``_ClarabelQP`` that reuses its solver (``reuse``) for the loose QPs only; each exact QP gets
+    a fresh solver, as today (``reuse_loose`` variant)."""
+    import racebench.mincurv.qp as qpm
+
+    class ReuseLooseQP(qpm._ClarabelQP):
+        updates = 0
+
+        def _clarabel(self, p_data, q, a_mat, b, near_u, near_l, tol=None):
+            self.reuse = tol is not None
+            if not self.reuse:
+                self._held = None
+            builds = self.builds
+            out = super()._clarabel(p_data, q, a_mat, b, near_u, near_l, tol)
+            self.updates += self.builds == builds
+            return out
+
+    return ReuseLooseQP
+
+
 def _with_qp_class(make_class, stat: str, **kw):
     """``min_curvature`` with the QP object from ``make_class()`` (built once); its ``stat``
     attribute is kept in ``history[0][stat]``."""
@@ -251,11 +273,11 @@ def variants() -> dict:
     from racebench import mincurv as mc
     import racebench.mincurv.qp as qp
 
-    def with_ratio(ratio, **kw):
+    def with_ratio(ratio, fn=None, **kw):
         def call(track, width):
             ratio0, qp.REUSE_ROWS_RATIO = qp.REUSE_ROWS_RATIO, ratio
             try:
-                return mc.min_curvature(track, width, **kw)
+                return fn(track, width) if fn else mc.min_curvature(track, width, **kw)
             finally:
                 qp.REUSE_ROWS_RATIO = ratio0
         return call
@@ -271,6 +293,8 @@ def variants() -> dict:
         "coarse2_early": (f"coarse ×2 until Δκ < {COARSE_EARLY_TOL_RADPM}, then full grid",
                           lambda t, w: _coarse(t, w, 2, COARSE_EARLY_TOL_RADPM)),
         "osqp": ("OSQP (warm, polished) for exact QPs after an exact one", _with_qp_class(_osqp_qp_class, "osqp")),
+        "reuse_loose": ("reuse_solver for the loose QPs only (unlimited rows)",
+                        with_ratio(1e9, fn=_with_qp_class(_reuse_loose_class, "updates"))),
         "kkt_guess": ("active_guess, each equality QP one sparse LU of its KKT",
                       _with_qp_class(_kkt_qp_class, "kkt", active_guess=True)),
         "screen02": ("screen_m 0.2 m", lambda t, w: mc.min_curvature(t, w, screen_m=0.2)),
