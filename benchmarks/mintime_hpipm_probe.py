@@ -2,6 +2,7 @@
 
     python benchmarks/mintime_hpipm_probe.py                                  # circle r 40 m, 8 m, tum-racecar
     python benchmarks/mintime_hpipm_probe.py --track builtin:hairpin --vehicle f1 --step 40
+    python benchmarks/mintime_hpipm_probe.py --step 4 --margin 1e-2 --max-iter 120   # the 4 m circle
 
 On the stage-ordered NLP of ``nlp_solver=fatrop`` (:mod:`racebench.mintime.stages`; hpipm
 takes the same N/nx/nu/ng) it prints one table row per probe:
@@ -11,7 +12,7 @@ takes the same N/nx/nu/ng) it prints one table row per probe:
    CasADi's hpipm conic: the step must be ~0 and the multipliers IPOPT's (checks layout, signs
    and flags);
 2. ``seed QP``: the first SQP QP at the centerline seed (Hessian of the objective, eigenvalues
-   clipped to 1e-4 stage block by stage block) with hpipm at CasADi's default ``inf`` = 1e8
+   clipped to ``--margin``, 1e-4 by default, stage block by stage block) with hpipm at CasADi's default ``inf`` = 1e8
    (infinite bounds replaced by it) and at 1e4, against Clarabel (cvxpy) on the same matrices;
 3. ``sqpmethod``: CasADi's own SQP with ``qpsol=hpipm`` from the seed under a few option sets;
 4. ``probe SQP``: a plain SQP written here around the hpipm conic (``inf`` = 1e4, eigenvalue
@@ -34,7 +35,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 CLIP_MARGIN = 1e-4
-"""Smallest eigenvalue of a stage's Hessian block after clipping."""
+"""Smallest eigenvalue of a stage's Hessian block after clipping (``--margin``)."""
 KKT_TOL = 1e-6
 """Primal and dual infeasibility (unscaled, in the NLP's scaled variables) counted as converged."""
 
@@ -83,10 +84,10 @@ def build(track: str, step_m: float, vehicle: str):
 class StageQp:
     """The SQP subproblem of the stage NLP at a point, and hpipm on it."""
 
-    def __init__(self, st):
+    def __init__(self, st, margin: float = CLIP_MARGIN):
         import casadi as ca
 
-        self.st, m = st, st.mapped
+        self.st, self.margin, m = st, margin, st.mapped
         w, (f, g) = m.w, m.f_and_g
         self.fg = ca.Function("fg", [w], [f, g])
         self.jac = ca.Function("jac_g_probe", [w], [ca.jacobian(g, w)])
@@ -108,7 +109,7 @@ class StageQp:
         if clip:
             for s0, n in self.blocks:
                 ev, V = np.linalg.eigh(H[s0:s0 + n, s0:s0 + n])
-                H[s0:s0 + n, s0:s0 + n] = (V * np.maximum(ev, CLIP_MARGIN)) @ V.T
+                H[s0:s0 + n, s0:s0 + n] = (V * np.maximum(ev, self.margin)) @ V.T
         f, g = (np.asarray(v).ravel() for v in self.fg(x))
         return H, np.asarray(m.grad_f_only(x, [])).ravel(), self.jac(x), g
 
@@ -236,10 +237,11 @@ def main(argv=None) -> int:
     ap.add_argument("--vehicle", default="tum-racecar")
     ap.add_argument("--step", type=float, default=8.0)
     ap.add_argument("--max-iter", type=int, default=100)
+    ap.add_argument("--margin", type=float, default=CLIP_MARGIN, help="eigenvalue clipping margin of the probe SQP")
     a = ap.parse_args(argv)
     load0 = os.getloadavg()[0]
     tr, st, x0 = build(a.track, a.step, a.vehicle)
-    qp = StageQp(st)
+    qp = StageQp(st, a.margin)
     ref, ref_stats = stage_ipopt(st, x0)
     lap_of = lambda x: float(tr.lap_time_fn(st.from_stages(x)))  # noqa: E731
     ref_lap = lap_of(ref["x"])
@@ -271,7 +273,7 @@ def main(argv=None) -> int:
     for start, x in (("seed", x0), ("IPOPT's primal optimum", ref["x"])):
         t0 = time.perf_counter()
         ok, its, xs, statuses = probe_sqp(qp, x.copy(), a.max_iter)
-        rows.append((f"probe SQP from the {start}", "hpipm inf=1e4, clip 1e-4", "converged" if ok else "not converged",
+        rows.append((f"probe SQP from the {start}", f"hpipm inf=1e4, clip {a.margin:g}", "converged" if ok else "not converged",
                      its, f"lap {lap_of(xs):.6f} s ({lap_of(xs) / ref_lap - 1:+.1e}), hpipm statuses {dict(statuses)} "
                           f"({time.perf_counter() - t0:.0f} s)"))
 
