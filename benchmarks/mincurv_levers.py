@@ -75,17 +75,9 @@ def _osqp_qp_class():
                 return super().solve(qd, screen, tol)
             n = self.n
             t0 = time.perf_counter()
-            ones = np.ones(n)
-            a_data = self._a.data(np.concatenate([
-                qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
-                qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up, ones, -ones]))
-            blocks = qpm._stacked(qd.blocks)
-            p_data = self._p.data(sum((2.0 * j[qpm._PAIRS[0]] * j[qpm._PAIRS[1]]).ravel() for j, _ in blocks))
-            q = np.bincount(self._vars.ravel(), weights=sum(2.0 * j * e for j, e in blocks).ravel(),
-                            minlength=3 * n)
-            q[:n] += qd.q_alpha
+            p_data, q, a_mat = self.assemble(qd)
             # OSQP's l ≤ A z ≤ u: the 2N spline rows (l = u) and one row per α (lb ≤ α ≤ ub)
-            a3 = sp.csc_matrix(self._a.with_data(a_data).tocsr()[:3 * n])
+            a3 = sp.csc_matrix(a_mat.tocsr()[:3 * n])
             solver = osqp.OSQP()
             solver.setup(self._p.with_data(p_data), q, a3, np.concatenate([qd.rx, qd.ry, qd.lb]),
                          np.concatenate([qd.rx, qd.ry, qd.ub]), **OSQP_SETTINGS)

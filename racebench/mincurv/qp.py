@@ -241,6 +241,25 @@ class _ClarabelQP:
         linearization; Clarabel's constructor (equilibration, KKT ordering and symbolic
         factorization) or its data update; its interior-point iterations."""
 
+    def assemble(self, qd: _QpData) -> tuple[np.ndarray, np.ndarray, sp.csc_matrix]:
+        """The QP's P data (upper triangle, in the held pattern's order), q and A (the 2N spline
+        rows, then α ≤ ub and −α ≤ −lb) from the linearization."""
+        n = self.n
+        ones = np.ones(n)
+        a_data = self._a.data(np.concatenate([
+            qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
+            qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up, ones, -ones]))
+        # (e + Σ_k J_k z_k)² = ½ zᵀPz + qᵀz + eᵀe with P_kk = 2 J_k², P_kl = 2 J_k J_l (upper
+        # triangle, pairs in _PAIRS order) and q_k = 2 J_k e; summed over the residual blocks
+        # (same variables). One (6, N) array per block: the same products, in the same order, as
+        # a loop over the 21 pairs, so the numbers are the same to the last bit.
+        blocks = _stacked(qd.blocks)
+        p_vals = sum((2.0 * jac[_PAIRS[0]] * jac[_PAIRS[1]]).ravel() for jac, _ in blocks)
+        q_vals = sum(2.0 * jac * e for jac, e in blocks)
+        q = np.bincount(self._vars.ravel(), weights=q_vals.ravel(), minlength=3 * n)
+        q[:n] += qd.q_alpha
+        return self._p.data(p_vals), q, self._a.with_data(a_data)
+
     def solve(self, qd: _QpData, screen: tuple[np.ndarray, float] | None = None, tol: float | None = None):
         """The QP's solution (α, M^x, M^y), Clarabel's status and its iterations (summed).
 
@@ -253,22 +272,8 @@ class _ClarabelQP:
         """
         n = self.n
         t0 = time.perf_counter()
-        ones = np.ones(n)
-        a_data = self._a.data(np.concatenate([
-            qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
-            qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up, ones, -ones]))
-        # (e + Σ_k J_k z_k)² = ½ zᵀPz + qᵀz + eᵀe with P_kk = 2 J_k², P_kl = 2 J_k J_l (upper
-        # triangle, pairs in _PAIRS order) and q_k = 2 J_k e; summed over the residual blocks
-        # (same variables). One (6, N) array per block: the same products, in the same order, as
-        # a loop over the 21 pairs, so the numbers are the same to the last bit.
-        blocks = _stacked(qd.blocks)
-        p_vals = sum((2.0 * jac[_PAIRS[0]] * jac[_PAIRS[1]]).ravel() for jac, _ in blocks)
-        p_data = self._p.data(p_vals)
-        q_vals = sum(2.0 * jac * e for jac, e in blocks)
-        q = np.bincount(self._vars.ravel(), weights=q_vals.ravel(), minlength=3 * n)
-        q[:n] += qd.q_alpha
+        p_data, q, a_mat = self.assemble(qd)
         b = np.concatenate([qd.rx, qd.ry, qd.ub, -qd.lb])
-        a_mat = self._a.with_data(a_data)
         self.timings_s["qp_assembly"] += time.perf_counter() - t0
         all_rows = np.ones(n, bool)
         if self.guess and tol is None and self.active is not None and self._active_exact:
