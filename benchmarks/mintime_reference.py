@@ -67,7 +67,12 @@ def run_reference(folder: Path, python: str) -> dict:
 def run_tumref(track_name: str) -> dict:
     """The reference through the ``tumref`` solver (its own initial point): the reference's row."""
     import numpy as np
-    from racebench_tumref.plugin import TumRefSolver
+
+    try:
+        from racebench_tumref.plugin import TumRefSolver
+    except ImportError:
+        raise SystemExit("--tumref needs the tumref plugin: pip install -e examples/racebench-tumref, "
+                         "and $RACEBENCH_TUMREF_DIR at a checkout of the reference")
 
     from mintime_common import VEHICLES, Raceline, TumTracks, load_vehicle, resolve
 
