@@ -1,4 +1,4 @@
-"""IPOPT against fatrop (``-o mintime.nlp_solver=...``) on one track, and their growth with N.
+"""IPOPT against fatrop and sqp-hpipm (``-o mintime.nlp_solver=...``) on one track, and their growth with N.
 
     python benchmarks/mintime_backends.py                       # Spielberg, 3 m, tum-racecar
     python benchmarks/mintime_backends.py --steps 12 6 3 1.5    # growth table per backend
@@ -6,12 +6,14 @@
     python benchmarks/mintime_backends.py --backends fatrop --steps 6 --stall 60
     python benchmarks/mintime_backends.py --from-optimum --steps 12 6 3 1.5
     python benchmarks/mintime_backends.py --track circle --steps 8 4 2       # where fatrop converges
+    python benchmarks/mintime_backends.py --track circle --steps 8 4 2 --backends ipopt sqp-hpipm
     python benchmarks/mintime_backends.py --track builtin:hairpin --vehicle f1 --steps 40 20 --fatrop-max-iter 500
 
 ``--track``: a TUM database track by name, ``builtin:NAME`` (racebench's generated tracks) or
-``circle`` (radius 40 m, 5 m half width, the test suite's circle). Backends: ``ipopt`` and
-``fatrop`` with the default ``compile=auto`` (derivatives compiled to C from 300 intervals),
-``ipopt-vm`` / ``fatrop-vm`` in CasADi's virtual machine (``compile=off``).
+``circle`` (radius 40 m, 5 m half width, the test suite's circle). Backends: ``ipopt``,
+``fatrop`` and ``sqp-hpipm`` with the default ``compile=auto`` (derivatives compiled to C from
+300 intervals), ``ipopt-vm`` / ``fatrop-vm`` / ``sqp-hpipm-vm`` in CasADi's virtual machine
+(``compile=off``).
 
 Every case runs in its own Python process (so its peak memory, ``ru_maxrss`` of the process and
 of the fatrop child it forks, is that case's alone): track import → solve → CSV export, the
@@ -65,7 +67,7 @@ def one_case(track: str, vehicle: str, backend: str, step_m: float, stall_s: flo
     """One whole run in this process; the row of the table."""
     sys.path.insert(0, str(HERE))
     import numpy as np
-    from mintime_common import VEHICLES, load_vehicle, MintimeSolver, Raceline, resolve, write_trajectory_csv
+    from mintime_common import VEHICLES, answer_by, load_vehicle, MintimeSolver, Raceline, resolve, write_trajectory_csv
 
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
@@ -81,14 +83,15 @@ def one_case(track: str, vehicle: str, backend: str, step_m: float, stall_s: flo
         write_trajectory_csv(result.raceline, Path(os.environ.get("TMPDIR", "/tmp")) / f"backends_{backend}_{step_m:g}.csv")
     wall = time.perf_counter() - t0
     t, m = result.timings_s, result.metrics
+    tag = backend.removesuffix("-vm").replace("-", "_")
     rss_kb = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
     its = result.iterations or 0
     return {
         "backend": backend, "step_m": step_m, "intervals": int(m.get("intervals", 0)), "status": result.solver_status,
-        "answer_by": "fatrop" if m.get("nlp_solver_fatrop") else "ipopt", "fallback": result.message,
+        "answer_by": answer_by(m), "fallback": result.message,
         "iterations": its, "solve_s": t.get("ipopt", float("nan")), "per_iteration_ms": 1e3 * t.get("ipopt", float("nan")) / max(its, 1),
         "evals_s": t.get("function_evals", float("nan")), "linear_algebra_s": t.get("linear_algebra", float("nan")),
-        "attempt_s": t.get("fatrop_attempt_solve", 0.0), "attempt_iterations": int(m.get("fatrop_attempt_iterations_solve", 0)),
+        "attempt_s": t.get(f"{tag}_attempt_solve", 0.0), "attempt_iterations": int(m.get(f"{tag}_attempt_iterations_solve", 0)),
         "wall_s": wall,
         "lap_time_s": result.raceline.lap_time_s if result.raceline is not None else float("nan"),
         "peak_rss_mb": rss_kb / 1024.0, "load": 0.5 * (load0 + os.getloadavg()[0]),

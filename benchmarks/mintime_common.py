@@ -53,8 +53,13 @@ def timed_run(track_name: str, vehicle: str, options: dict, seed: str = "cl", ou
         "lap_time_s": result.raceline.lap_time_s if result.raceline is not None else np.nan,
         "kamm_max": result.metrics.get("verify_kamm_max", np.nan),
         "load": 0.5 * (load_before + os.getloadavg()[0]),
-        "answer_by": "fatrop" if result.metrics.get("nlp_solver_fatrop") else "ipopt", "message": result.message or "",
+        "answer_by": answer_by(result.metrics), "message": result.message or "",
     }
+
+
+def answer_by(metrics: dict) -> str:
+    """Whose answer a run's row is: a structured backend's own, or IPOPT's (also after a fallback)."""
+    return next((name for name in ("fatrop", "sqp-hpipm") if metrics.get(f"nlp_solver_{name.replace('-', '_')}")), "ipopt")
 
 
 def markdown(rows: list[dict], label) -> str:

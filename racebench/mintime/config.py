@@ -19,7 +19,9 @@ SEEDS = ("geometry", "full")
 SCALINGS = ("vehicle", "tum", "none")
 BUILDS = ("mapped", "sx", "mx")
 COMPILES = ("auto", "on", "off")
-NLP_SOLVERS = ("ipopt", "fatrop")
+NLP_SOLVERS = ("ipopt", "fatrop", "sqp-hpipm")
+STRUCTURED = ("fatrop", "sqp-hpipm")
+"""The NLP solvers that work on the stage-ordered NLP and fall back to IPOPT when they fail."""
 ROW_SCALINGS = ("limits", "tum")
 FATROP_LU_FACT_TOL = 0.03
 """fatrop's ``linsol_lu_fact_tol``, the absolute pivot below which its stage-wise LU of the
@@ -36,6 +38,13 @@ def _check_ipopt(name: str, value, where: str):
     from racebench.mintime.ipopt_options import check_ipopt_option
 
     return check_ipopt_option(name, value, where)
+
+
+def _check_hpipm(name: str, value, where: str):
+    """An ``hpipm.<name>`` value whose name CasADi's hpipm interface knows (tried on a toy QP)."""
+    from racebench.mintime.sqp import check_hpipm_option
+
+    return check_hpipm_option(name, value, where)
 
 
 def _check_fatrop(name: str, value, where: str):
@@ -62,7 +71,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("step_m", float, None, "collocation interval along the reference line [m] (default 3.0 for full-size cars, 0.3 below 1 m wheelbase)", low=0, low_open=True),
     Option("seed", str, "geometry", "how the seed line becomes IPOPT's initial point: geometry (n, ξ only) or full (all states and controls)", choices=SEEDS),
     Option("max_iter", int, 3000, "IPOPT iteration cap (hitting it fails the run with status Maximum_Iterations_Exceeded)", low=1),
-    Option("max_time_s", float, math.inf, "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded; inf = none); with nlp_solver=fatrop also the cap of the fatrop attempt (then IPOPT)", low=0, low_open=True, allow_inf=True),
+    Option("max_time_s", float, math.inf, "IPOPT wall-time cap [s] (hitting it fails the run with status Maximum_WallTime_Exceeded; inf = none); with nlp_solver=fatrop or sqp-hpipm also the cap of that attempt (then IPOPT)", low=0, low_open=True, allow_inf=True),
     Option("coarse_step_m", float, 0.0, "solve first on this coarser step and warm-start the real grid from it (0 = off)", low=0),
     Option("path_points", str, "all", "where power, friction circle and load transfer are enforced: end (of each interval, as the reference) or all (also at every collocation point)", choices=("end", "all")),
     Option("build", str, "mapped", "how derivatives are built: mapped (per-interval SX derivatives mapped), sx (expand the whole NLP), mx", choices=BUILDS),
@@ -86,9 +95,10 @@ OPTIONS: tuple[Option, ...] = (
     Option("verify", bool, True, "re-evaluate the solution's constraints on a 10× finer grid and record the violations"),
     Option("progress", int, 0, "show IPOPT's iterations as they run (0 = off): on a terminal in place on the progress line, else a line every N iterations; display only, the run key and results do not change", low=0, display=True),
     Option("ipopt.*", str, None, "any IPOPT option, passed through (numbers converted; name and value checked against IPOPT's own option list before the first run)", check=_check_ipopt),
-    Option("nlp_solver", str, "ipopt", "the NLP solver: ipopt (MUMPS on the whole sparse KKT system) or fatrop (the same NLP in stage order, Riccati recursion; falls back to IPOPT with the reason in the row when it fails)", choices=NLP_SOLVERS),
+    Option("nlp_solver", str, "ipopt", "the NLP solver: ipopt (MUMPS on the whole sparse KKT system), fatrop (the same NLP in stage order, Riccati recursion) or sqp-hpipm (an elastic SQP on the stage-ordered NLP, each QP solved by hpipm's Riccati recursion; slow, docs/mintime.md); the last two fall back to IPOPT with the reason in the row when they fail", choices=NLP_SOLVERS),
     Option("fatrop_stall_s", float, 30.0, "nlp_solver=fatrop: stop fatrop (and fall back to IPOPT) when it prints no new line for this long [s] (it has been seen to loop inside one iteration)", low=0, low_open=True),
     Option("fatrop.*", str, None, "any fatrop option (nlp_solver=fatrop), passed through (numbers converted; the name checked with fatrop before the first run)", check=_check_fatrop),
+    Option("hpipm.*", str, None, "any option of CasADi's hpipm interface (nlp_solver=sqp-hpipm; mode, iter_max, mu0, res_*_max, …), passed through over mode=robust, iter_max=200 (numbers converted; the name checked before the first run)", check=_check_hpipm),
 )
 """The solver's options (``-o mintime.<key>=<value>``), checked by the harness before any run."""
 
@@ -132,6 +142,14 @@ class MintimeConfig:
     nlp_solver: str = "ipopt"
     fatrop_stall_s: float = 30.0
     fatrop: dict = field(default_factory=dict)
+    hpipm: dict = field(default_factory=dict)
+
+    def sqp_options(self):
+        """The elastic SQP's settings (:mod:`racebench.mintime.sqp`): the iteration and time caps
+        of this solve, ``hpipm.*``."""
+        from racebench.mintime.sqp import SqpOptions
+
+        return SqpOptions(max_iter=self.max_iter, max_time_s=self.max_time_s, hpipm=dict(self.hpipm))
 
     def fatrop_options(self, start: dict | None = None) -> dict:
         """fatrop's options: iteration cap, tolerance, barrier start (``start``: IPOPT's start

@@ -41,7 +41,7 @@ import numpy as np
 
 from racebench.errors import RacebenchError
 from racebench.mintime.collocation import Collocation, legendre
-from racebench.mintime.config import MintimeConfig
+from racebench.mintime.config import STRUCTURED, MintimeConfig
 from racebench.mintime.model import NU, NX, ModelFunctions, build_model
 from racebench.mintime.sparse_map import build_mapped_nlp
 from racebench.track import Track
@@ -417,8 +417,8 @@ class Transcription:
         self._callback: IterationCallback | None = None
         self.solver = self.solver_with({})
         self.stages, self.structure_problem = None, ""
-        """The stage-ordered NLP of ``nlp_solver=fatrop`` (None: IPOPT only, or why not)."""
-        if self.cfg.nlp_solver == "fatrop":
+        """The stage-ordered NLP of ``nlp_solver=fatrop|sqp-hpipm`` (None: IPOPT only, or why not)."""
+        if self.cfg.nlp_solver in STRUCTURED:
             from racebench.mintime.stages import StageLayout, StructureUnavailable
 
             try:
@@ -474,34 +474,37 @@ class Transcription:
     # ------------------------------------------------------------------ solve
     def solve(self, w0: np.ndarray, lam_x0=None, lam_g0=None, ipopt: dict | None = None,
               on_iteration: OnIteration | None = None) -> NlpSolution:
-        """The configured NLP solver from ``w0``; with ``nlp_solver=fatrop`` the stage-ordered
-        NLP, and IPOPT from the same ``w0`` when that is unavailable, raises or does not
-        converge (the reason in ``fallback_reason``: never a silently different answer)."""
-        if self.cfg.nlp_solver != "fatrop":
+        """The configured NLP solver from ``w0``; with ``nlp_solver=fatrop|sqp-hpipm`` the
+        stage-ordered NLP, and IPOPT from the same ``w0`` when that is unavailable, raises or does
+        not converge (the reason in ``fallback_reason``: never a silently different answer)."""
+        if self.cfg.nlp_solver not in STRUCTURED:
             return self.solve_ipopt(w0, lam_x0, lam_g0, ipopt, on_iteration)
         from racebench.mintime.stages import StructuredFailure
 
         reason, attempt = self.structure_problem, {}
         if self.stages is not None:
             try:
-                return self._solve_fatrop(w0, ipopt)
+                return self._solve_structured(w0, ipopt)
             except StructuredFailure as exc:
                 reason, attempt = str(exc), exc.attempt
         sol = self.solve_ipopt(w0, lam_x0, lam_g0, ipopt, on_iteration)
         sol.fallback_reason, sol.attempt_timings_s = reason, attempt
         return sol
 
-    def _solve_fatrop(self, w0: np.ndarray, ipopt: dict | None) -> NlpSolution:
-        """fatrop on the stage-ordered NLP; IPOPT's start options of this solve (``ipopt``)
-        become their fatrop namesakes."""
-        res = self.stages.solve(np.clip(w0, self.lbx, self.ubx), self.cfg.fatrop_options(ipopt),
-                                self.cfg.fatrop_stall_s, self.cfg.max_time_s)
+    def _solve_structured(self, w0: np.ndarray, ipopt: dict | None) -> NlpSolution:
+        """fatrop or the elastic SQP on the stage-ordered NLP; for fatrop, IPOPT's start options
+        of this solve (``ipopt``) become their fatrop namesakes."""
+        w0 = np.clip(w0, self.lbx, self.ubx)
+        if self.cfg.nlp_solver == "fatrop":
+            res = self.stages.solve(w0, self.cfg.fatrop_options(ipopt), self.cfg.fatrop_stall_s, self.cfg.max_time_s)
+        else:
+            res = self.stages.solve_sqp(w0, self.cfg.sqp_options())
         w = res["w"]
         x, u, xc = self.unpack(w)
         return NlpSolution(
             x=x, u=u, xc=xc, lap_time_s=float(self.lap_time_fn(w)), objective=res["objective"],
             return_status=res["return_status"], success=True, iterations=res["iterations"],
-            history=res["history"], timings_s=res["timings_s"], w=w, nlp_solver="fatrop")
+            history=res["history"], timings_s=res["timings_s"], w=w, nlp_solver=self.cfg.nlp_solver)
 
     def solve_ipopt(self, w0: np.ndarray, lam_x0=None, lam_g0=None, ipopt: dict | None = None,
                     on_iteration: OnIteration | None = None) -> NlpSolution:

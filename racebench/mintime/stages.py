@@ -251,6 +251,32 @@ class StageLayout:
         return result
 
 
+    def solve_sqp(self, w0_tr: np.ndarray, opts) -> dict:
+        """The elastic SQP with hpipm (:mod:`racebench.mintime.sqp`, ``opts`` its
+        :class:`~racebench.mintime.sqp.SqpOptions`) from the transcription vector ``w0_tr``: the
+        same result as :meth:`solve`; :class:`StructuredFailure` when it stops without
+        converging or its answer violates the transcription's rows."""
+        from racebench.mintime.sqp import ElasticSqp
+
+        key = repr(opts)
+        if getattr(self, "_sqp_key", None) != key:
+            try:
+                self._sqp, self._sqp_key = ElasticSqp(self, opts), key
+            except RuntimeError as exc:
+                raise StructuredFailure(f"hpipm refused the problem: {_last_line(exc)}") from None
+        try:
+            res = self._sqp.solve(np.clip(self.to_stages(w0_tr), self.lbx, self.ubx))
+        except RuntimeError as exc:  # CasADi raised inside an evaluation or the QP
+            raise StructuredFailure(f"sqp-hpipm: {_last_line(exc)}") from None
+        w = self.from_stages(res.pop("w_stages"))
+        violation = self.tr.violation(w)
+        if not np.isfinite(violation) or violation > CONVERGED_VIOLATION:
+            raise StructuredFailure(f"sqp-hpipm converged but its answer violates the constraints by "
+                                    f"{violation:.1e} (scaled)", {"iterations": res["iterations"],
+                                                                  "wall_s": res["timings_s"]["ipopt"]})
+        return {"w": w, **res}
+
+
 def _last_line(exc: BaseException) -> str:
     text = str(exc).strip()
     return text.splitlines()[-1] if text else type(exc).__name__

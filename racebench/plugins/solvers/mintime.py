@@ -15,7 +15,7 @@ import time
 
 from racebench import hookimpl
 from racebench.harness.progress import iteration_line
-from racebench.mintime.config import OPTIONS, config_from_values
+from racebench.mintime.config import OPTIONS, STRUCTURED, config_from_values
 from racebench.raceline import Raceline
 from racebench.types import InitialGuess, SolverResult, seed_line
 from racebench.vehicle import Vehicle, parameter_hash
@@ -57,16 +57,18 @@ class MintimeSolver:
             "warm_start": float(run.warm_started),
             "compiled": float(tr.compiled is not None),
             "nlp_solver_fatrop": float(sol.nlp_solver == "fatrop"),
+            "nlp_solver_sqp_hpipm": float(sol.nlp_solver == "sqp-hpipm"),
         }
         notes = []
-        if cfg.nlp_solver == "fatrop":
-            fell_back = sol.nlp_solver != "fatrop" or (run.coarse is not None and run.coarse.nlp_solver != "fatrop")
+        if cfg.nlp_solver in STRUCTURED:
+            name, tag = cfg.nlp_solver, cfg.nlp_solver.replace("-", "_")
+            fell_back = sol.nlp_solver != name or (run.coarse is not None and run.coarse.nlp_solver != name)
             metrics["nlp_fallback"] = float(fell_back)
             for label, s in (("coarse pass", run.coarse), ("solve", sol)):
                 if s is not None and s.fallback_reason:
                     notes.append(f"{label}: {s.fallback_reason}; IPOPT's answer")
-                    timings[f"fatrop_attempt_{label.split()[0]}"] = s.attempt_timings_s.get("wall_s", 0.0)
-                    metrics[f"fatrop_attempt_iterations_{label.split()[0]}"] = float(s.attempt_timings_s.get("iterations", 0))
+                    timings[f"{tag}_attempt_{label.split()[0]}"] = s.attempt_timings_s.get("wall_s", 0.0)
+                    metrics[f"{tag}_attempt_iterations_{label.split()[0]}"] = float(s.attempt_timings_s.get("iterations", 0))
             if "linear_algebra" in sol.timings_s:
                 timings["linear_algebra"] = sol.timings_s["linear_algebra"]
         if run.coarse is not None:
@@ -80,7 +82,7 @@ class MintimeSolver:
         timings["total"] = time.perf_counter() - t0
         iterations = sol.iterations
         metrics["total_iterations"] = float(sol.iterations + (run.coarse.iterations if run.coarse else 0))
-        fallback = f"nlp_solver=fatrop fell back to IPOPT ({'; '.join(notes)})" if notes else ""
+        fallback = f"nlp_solver={cfg.nlp_solver} fell back to IPOPT ({'; '.join(notes)})" if notes else ""
         if ok:
             return SolverResult(raceline=run.line, status="ok", solver_status=sol.return_status,
                                 iterations=iterations, timings_s=timings, metrics=metrics,
