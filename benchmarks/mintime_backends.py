@@ -7,6 +7,7 @@
     python benchmarks/mintime_backends.py --from-optimum --steps 12 6 3 1.5
     python benchmarks/mintime_backends.py --track circle --steps 8 4 2       # where fatrop converges
     python benchmarks/mintime_backends.py --track circle --steps 8 4 2 --backends ipopt sqp-hpipm
+    python benchmarks/mintime_backends.py --sqp-iterations 5 --steps 12 6 3 1.5   # sqp-hpipm's time per iteration
     python benchmarks/mintime_backends.py --track builtin:hairpin --vehicle f1 --steps 40 20 --fatrop-max-iter 500
 
 ``--track``: a TUM database track by name, ``builtin:NAME`` (racebench's generated tracks) or
@@ -133,6 +134,56 @@ def from_optimum_case(track: str, vehicle: str, step_m: float, stall_s: float) -
     return rows
 
 
+def sqp_iterations_case(track: str, vehicle: str, step_m: float, iterations: int) -> dict:
+    """The first ``iterations`` SQP iterations of ``nlp_solver=sqp-hpipm`` from the centerline
+    (no IPOPT after them): its time per iteration, the share in hpipm, the process's peak memory."""
+    sys.path.insert(0, str(HERE))
+    import numpy as np
+    from mintime_common import VEHICLES, load_vehicle, Raceline
+    from racebench.mintime.config import parse_options
+    from racebench.mintime.nlp import Transcription
+    from racebench.mintime.solve import initial_point, solver_track
+    from racebench.mintime.sqp import ElasticSqp, SqpOptions
+    from racebench.mintime.stages import StructuredFailure
+
+    load0 = os.getloadavg()[0]
+    veh = load_vehicle(VEHICLES / f"{vehicle}.toml")
+    trk = solver_track(load_track(track, step_m), step_m)
+    cfg = parse_options({"step_m": f"{step_m:g}", "nlp_solver": "sqp-hpipm"}, veh)
+    t0 = time.perf_counter()
+    tr = Transcription(trk, veh, cfg)
+    init = initial_point(tr, Raceline(trk, np.zeros(trk.n_points)), cfg)
+    w0 = np.clip(tr.stages.to_stages(tr.pack(init.x, init.u, init.xc, init.gamma_c)), tr.stages.lbx, tr.stages.ubx)
+    sqp = ElasticSqp(tr.stages, SqpOptions(max_iter=iterations))
+    setup = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    try:
+        sqp.solve(w0)
+        done = "converged"
+    except StructuredFailure as exc:
+        done = str(exc)
+    wall = time.perf_counter() - t1
+    rss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"backend": "sqp-hpipm", "step_m": step_m, "intervals": tr.grid.n, "iterations": iterations,
+            "setup_s": setup, "per_iteration_ms": 1e3 * wall / iterations, "qp_share": sqp.last_qp_s / wall,
+            "peak_rss_mb": rss_kb / 1024.0, "load": 0.5 * (load0 + os.getloadavg()[0]), "status": done}
+
+
+def markdown_sqp(rows: list[dict]) -> str:
+    import numpy as np
+
+    head = ("| step m | intervals | SQP iterations timed | set-up s | ms / iteration | of which hpipm | peak memory MB | load avg |\n"
+            "|---|---|---|---|---|---|---|---|")
+    body = [f"| {r['step_m']:g} | {r['intervals']} | {r['iterations']} | {r['setup_s']:.1f} | {r['per_iteration_ms']:.0f} | "
+            f"{100 * r['qp_share']:.0f} % | {r['peak_rss_mb']:.0f} | {r['load']:.1f} |" for r in rows]
+    fit = ""
+    if len(rows) >= 2:
+        n = np.log([r["intervals"] for r in rows])
+        fit = (f"\n\n- sqp-hpipm: time per iteration ∝ N^{np.polyfit(n, np.log([r['per_iteration_ms'] for r in rows]), 1)[0]:.2f}, "
+               f"peak memory ∝ N^{np.polyfit(n, np.log([r['peak_rss_mb'] for r in rows]), 1)[0]:.2f}")
+    return "\n".join([head, *body]) + fit
+
+
 def markdown_optimum(rows: list[dict]) -> str:
     head = ("| step m | intervals | IPOPT from cl: iterations | ms / iteration | backend from the optimum | answer by "
             "| iterations | ms / iteration | of which evals s | linear algebra s | lap vs first solve | load avg | status |\n"
@@ -183,10 +234,14 @@ def main():
     ap.add_argument("--fatrop-max-iter", type=int, default=0, help="fatrop's iteration cap (0: the run's max_iter)")
     ap.add_argument("--out", type=Path, default=None, help="also write the rows as JSON here")
     ap.add_argument("--from-optimum", action="store_true", help="IPOPT and fatrop restarted from IPOPT's optimum")
+    ap.add_argument("--sqp-iterations", type=int, default=0,
+                    help="time this many sqp-hpipm iterations per step (no IPOPT): the growth of its time per iteration")
     ap.add_argument("--case", nargs=2, metavar=("BACKEND", "STEP"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case:
-        if args.case[0] == "optimum":
+        if args.case[0] == "sqp-iterations":
+            print(json.dumps(sqp_iterations_case(args.track, args.vehicle, float(args.case[1]), args.sqp_iterations)))
+        elif args.case[0] == "optimum":
             print(json.dumps(from_optimum_case(args.track, args.vehicle, float(args.case[1]), args.stall)))
         else:
             print(json.dumps(one_case(args.track, args.vehicle, args.case[0], float(args.case[1]), args.stall,
@@ -194,9 +249,10 @@ def main():
         return
     rows = []
     for step in args.steps:
-        for backend in (["optimum"] if args.from_optimum else args.backends):
-            cmd = [sys.executable, __file__, "--track", args.track, "--vehicle", args.vehicle,
-                   "--stall", str(args.stall), "--fatrop-max-iter", str(args.fatrop_max_iter), "--case", backend, str(step)]
+        for backend in (["optimum"] if args.from_optimum else ["sqp-iterations"] if args.sqp_iterations else args.backends):
+            cmd = [sys.executable, __file__, "--track", args.track, "--vehicle", args.vehicle, "--stall", str(args.stall),
+                   "--fatrop-max-iter", str(args.fatrop_max_iter), "--sqp-iterations", str(args.sqp_iterations),
+                   "--case", backend, str(step)]
             out = subprocess.run(cmd, capture_output=True, text=True)
             if out.returncode != 0:
                 print(f"{backend} {step:g} m failed: {out.stderr.strip().splitlines()[-1:]}", file=sys.stderr)
@@ -204,7 +260,8 @@ def main():
             got = json.loads(out.stdout.strip().splitlines()[-1])
             rows += got if isinstance(got, list) else [got]
             print(f"done: {backend} {step:g} m", file=sys.stderr, flush=True)
-    print(markdown_optimum(rows) if args.from_optimum else markdown(rows) + "\n\n" + growth_fits(rows))
+    print(markdown_optimum(rows) if args.from_optimum else markdown_sqp(rows) if args.sqp_iterations
+          else markdown(rows) + "\n\n" + growth_fits(rows))
     if args.out:
         args.out.write_text(json.dumps(rows, indent=1))
 

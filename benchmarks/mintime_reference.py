@@ -1,7 +1,7 @@
 """The full comparison with the reference implementation (TUM opt_mintime) on Spielberg.
 
     python benchmarks/mintime_reference.py [--track Spielberg] [--repeat 1]
-        [--reference DIR --reference-python PYTHON | --tumref] [--fatrop]
+        [--reference DIR --reference-python PYTHON | --tumref] [--fatrop] [--sqp-hpipm]
 
 With ``--reference``, the reference itself runs first, in the same sitting: DIR is a checkout
 of TUMFTM/global_racetrajectory_optimization set up for the track (``main_globaltraj.py`` with
@@ -18,7 +18,8 @@ run on a machine also compiles, ``compile s`` says how long), IPOPT in CasADi's 
 (``compile=off``), the reference's formulation (``path_points=end``), TUM's raceline as the
 seed, and with ``--fatrop`` the stage-ordered NLP on fatrop (``nlp_solver=fatrop``: its attempt,
 capped at ``--fatrop-cap-s``, then IPOPT's answer when it fails; the attempt's time is in the
-whole run).
+whole run), and with ``--sqp-hpipm`` the elastic SQP with hpipm (``nlp_solver=sqp-hpipm``, capped
+the same way).
 
 Same track (TUM database), same step (3 m), same vehicle (tum-racecar = the reference's
 racecar.ini), same centerline seed. The reference's figures on this kind of machine are from
@@ -98,7 +99,8 @@ def main():
     ap.add_argument("--reference-python", default="python3", help="the reference environment's interpreter")
     ap.add_argument("--tumref", action="store_true", help="run the reference through the tumref solver ($RACEBENCH_TUMREF_DIR)")
     ap.add_argument("--fatrop", action="store_true", help="also the fatrop backend (its CasADi set-up takes minutes at 3 m)")
-    ap.add_argument("--fatrop-cap-s", type=float, default=300.0, help="wall cap of the fatrop attempt [s]")
+    ap.add_argument("--fatrop-cap-s", type=float, default=300.0, help="wall cap of the fatrop (and sqp-hpipm) attempt [s]")
+    ap.add_argument("--sqp-hpipm", action="store_true", help="also the elastic SQP with hpipm (nlp_solver=sqp-hpipm, capped like fatrop)")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     ref = REFERENCE[args.track]
@@ -115,6 +117,9 @@ def main():
     if args.fatrop:
         configs.append(("nlp_solver=fatrop (then IPOPT if it fails)",
                         {"nlp_solver": "fatrop", "max_time_s": f"{args.fatrop_cap_s:g}"}, "cl"))
+    if args.sqp_hpipm:
+        configs.append(("nlp_solver=sqp-hpipm (then IPOPT if it fails)",
+                        {"nlp_solver": "sqp-hpipm", "max_time_s": f"{args.fatrop_cap_s:g}"}, "cl"))
     rows = []
     for _ in range(args.repeat):
         for label, opts, seed in configs:

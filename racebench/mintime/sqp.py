@@ -160,7 +160,10 @@ class ElasticSqp:
 
     def _qp(self, h, gq, a, g, lbq, ubq):
         st = self.st
-        sol = self.conic(h=ca.DM(self._h_sp, h), g=gq, a=a, lba=st.lbg - g, uba=st.ubg - g, lbx=lbq, ubx=ubq)
+        h = ca.DM(self._h_sp, h)
+        t0 = time.perf_counter()
+        sol = self.conic(h=h, g=gq, a=a, lba=st.lbg - g, uba=st.ubg - g, lbx=lbq, ubx=ubq)
+        self.last_qp_s += time.perf_counter() - t0
         z = np.asarray(sol["x"]).ravel()
         status = int(self.conic.stats().get("return_status", -1))
         return sol, z, status if np.all(np.isfinite(z)) else max(status, 1)
@@ -190,8 +193,10 @@ class ElasticSqp:
         w = np.clip(np.asarray(w0, float), lbx, ubx)
         lam_g, lam_x = np.zeros(len(st.lbg)), np.zeros(len(w))
         rho, delta = o.rho0, 0.0
-        history, t_eval, t_qp, statuses = [], 0.0, 0.0, {}
+        history, t_eval, statuses = [], 0.0, {}
         t_start = time.perf_counter()
+        self.last_qp_s = 0.0
+        """Seconds in hpipm (CasADi's conic call) of the last solve, also when it failed."""
 
         def failure(why: str, it: int) -> StructuredFailure:
             return StructuredFailure(f"sqp-hpipm {why} (after {it} iterations; hpipm statuses {statuses})",
@@ -219,13 +224,13 @@ class ElasticSqp:
                 return {"w_stages": w, "objective": f, "return_status": "Solve_Succeeded", "iterations": it,
                         "history": history,
                         "timings_s": {"ipopt": wall, "function_evals": t_eval,
-                                      "ipopt_without_evals": max(wall - t_eval, 0.0), "linear_algebra": t_qp}}
+                                      "ipopt_without_evals": max(wall - t_eval, 0.0),
+                                      "linear_algebra": self.last_qp_s}}
             if it == o.max_iter:
                 raise failure(f"stopped without converging (violation {inf_pr:.1e}, dual {inf_du:.1e})", it)
             if time.perf_counter() - t_start > o.max_time_s:
                 raise failure(f"had not converged after max_time_s = {o.max_time_s:g} s", it)
             # the elastic QP
-            t0 = time.perf_counter()
             h = self._convex_blocks(H_nz)
             a = ca.DM(self._j_sp, np.r_[J_nz, self.s_sign][self._j_perm])
             gq = np.zeros(self.n_new)
@@ -240,10 +245,8 @@ class ElasticSqp:
                     break
                 delta = max(10.0 * delta, o.delta_min)
             else:
-                t_qp += time.perf_counter() - t0
                 raise failure(f"could not solve its QP (hpipm status {status} at regularization {delta:.0e})", it)
             qp_iterations = float(self.conic.stats().get("iter_count", 0))
-            t_qp += time.perf_counter() - t0
             row["regularization"] = delta
             delta = delta / 10.0 if delta > o.delta_min else 0.0
             d, s = z[self.new_col], z[self.s_col]
