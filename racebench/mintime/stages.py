@@ -26,7 +26,8 @@ and the ``equality`` flag of every row, and its LU pivot tolerance raised
 from its first iteration here); the derivatives are the transcription's mapped (and,
 where it compiles, compiled) per-stage functions (:mod:`racebench.mintime.sparse_map`).
 A track narrower than the car is refused here (:class:`StructureUnavailable`): IPOPT then
-reports it. CasADi is imported by :mod:`racebench.mintime.nlp`, which imports this module.
+reports it. The same layout carries ``nlp_solver=sqp-hpipm`` (:meth:`StageLayout.solve_sqp`,
+:mod:`racebench.mintime.sqp`). CasADi is imported by :mod:`racebench.mintime.nlp`, which imports this module.
 """
 
 from __future__ import annotations
@@ -199,6 +200,8 @@ class StageLayout:
             "equality": (self.lbg == self.ubg).tolist(),
         }
         self._solvers: dict[str, ca.Function] = {}
+        self._sqp, self._sqp_key = None, None
+        """The elastic SQP of ``nlp_solver=sqp-hpipm`` and the options it was built with."""
 
     def solver_with(self, fatrop: dict) -> ca.Function:
         key = repr(sorted(fatrop.items()))
@@ -250,7 +253,6 @@ class StageLayout:
                                     f"by {violation:.1e} (scaled)", attempt)
         return result
 
-
     def solve_sqp(self, w0_tr: np.ndarray, opts) -> dict:
         """The elastic SQP with hpipm (:mod:`racebench.mintime.sqp`, ``opts`` its
         :class:`~racebench.mintime.sqp.SqpOptions`) from the transcription vector ``w0_tr``: the
@@ -259,7 +261,7 @@ class StageLayout:
         from racebench.mintime.sqp import ElasticSqp
 
         key = repr(opts)
-        if getattr(self, "_sqp_key", None) != key:
+        if self._sqp_key != key:
             try:
                 self._sqp, self._sqp_key = ElasticSqp(self, opts), key
             except RuntimeError as exc:
