@@ -99,8 +99,8 @@ def one_case(track: str, vehicle: str, backend: str, step_m: float, stall_s: flo
     }
 
 
-def from_optimum_case(track: str, vehicle: str, step_m: float, stall_s: float) -> list[dict]:
-    """IPOPT from the centerline, then IPOPT and fatrop from its optimum (one process)."""
+def centerline_transcription(track: str, vehicle: str, step_m: float, options: dict):
+    """The transcription of ``track`` at ``step_m`` with ``options`` and its centerline start vector."""
     sys.path.insert(0, str(HERE))
     import numpy as np
     from mintime_common import VEHICLES, load_vehicle, Raceline
@@ -108,14 +108,20 @@ def from_optimum_case(track: str, vehicle: str, step_m: float, stall_s: float) -
     from racebench.mintime.nlp import Transcription
     from racebench.mintime.solve import initial_point, solver_track
 
-    load0 = os.getloadavg()[0]
     veh = load_vehicle(VEHICLES / f"{vehicle}.toml")
     trk = solver_track(load_track(track, step_m), step_m)
-    cfg = parse_options({"step_m": f"{step_m:g}", "nlp_solver": "fatrop", "fatrop_stall_s": f"{stall_s:g}",
-                         "max_time_s": f"{MAX_S:g}"}, veh)
+    cfg = parse_options({"step_m": f"{step_m:g}", **options}, veh)
     tr = Transcription(trk, veh, cfg)
     init = initial_point(tr, Raceline(trk, np.zeros(trk.n_points)), cfg)
-    first = tr.solve_ipopt(tr.pack(init.x, init.u, init.xc, init.gamma_c))
+    return tr, tr.pack(init.x, init.u, init.xc, init.gamma_c)
+
+
+def from_optimum_case(track: str, vehicle: str, step_m: float, stall_s: float) -> list[dict]:
+    """IPOPT from the centerline, then IPOPT and fatrop from its optimum (one process)."""
+    load0 = os.getloadavg()[0]
+    tr, w0 = centerline_transcription(track, vehicle, step_m, {
+        "nlp_solver": "fatrop", "fatrop_stall_s": f"{stall_s:g}", "max_time_s": f"{MAX_S:g}"})
+    first = tr.solve_ipopt(w0)
     warm = {"mu_init": 1e-6, "bound_push": 1e-6, "bound_frac": 1e-6}
     rows = []
     for backend in ("ipopt", "fatrop"):
@@ -137,23 +143,14 @@ def from_optimum_case(track: str, vehicle: str, step_m: float, stall_s: float) -
 def sqp_iterations_case(track: str, vehicle: str, step_m: float, iterations: int) -> dict:
     """The first ``iterations`` SQP iterations of ``nlp_solver=sqp-hpipm`` from the centerline
     (no IPOPT after them): its time per iteration, the share in hpipm, the process's peak memory."""
-    sys.path.insert(0, str(HERE))
     import numpy as np
-    from mintime_common import VEHICLES, load_vehicle, Raceline
-    from racebench.mintime.config import parse_options
-    from racebench.mintime.nlp import Transcription
-    from racebench.mintime.solve import initial_point, solver_track
     from racebench.mintime.sqp import ElasticSqp, SqpOptions
     from racebench.mintime.stages import StructuredFailure
 
     load0 = os.getloadavg()[0]
-    veh = load_vehicle(VEHICLES / f"{vehicle}.toml")
-    trk = solver_track(load_track(track, step_m), step_m)
-    cfg = parse_options({"step_m": f"{step_m:g}", "nlp_solver": "sqp-hpipm"}, veh)
     t0 = time.perf_counter()
-    tr = Transcription(trk, veh, cfg)
-    init = initial_point(tr, Raceline(trk, np.zeros(trk.n_points)), cfg)
-    w0 = np.clip(tr.stages.to_stages(tr.pack(init.x, init.u, init.xc, init.gamma_c)), tr.stages.lbx, tr.stages.ubx)
+    tr, w0 = centerline_transcription(track, vehicle, step_m, {"nlp_solver": "sqp-hpipm"})
+    w0 = np.clip(tr.stages.to_stages(w0), tr.stages.lbx, tr.stages.ubx)
     sqp = ElasticSqp(tr.stages, SqpOptions(max_iter=iterations))
     setup = time.perf_counter() - t0
     t1 = time.perf_counter()

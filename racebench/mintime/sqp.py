@@ -42,7 +42,7 @@ import numpy as np
 import scipy.sparse as sps
 
 from racebench.errors import InputError
-from racebench.mintime.stages import StructuredFailure
+from racebench.mintime.stages import StructuredFailure, value_kind
 
 HPIPM_INF = 1e4
 """What hpipm is given for an absent bound, in the NLP's scaled units (they are O(1))."""
@@ -298,9 +298,7 @@ def _hpipm_refuses(name: str, kind: str) -> str | None:
 def check_hpipm_option(name: str, value, where: str):
     """``value`` if hpipm has option ``name`` (tried on a toy QP once per name); else a one-line
     InputError naming ``where``."""
-    kind = "bool" if isinstance(value, bool) else "int" if isinstance(value, int) else (
-        "float" if isinstance(value, float) else "str")
-    problem = _hpipm_refuses(name, kind)
+    problem = _hpipm_refuses(name, value_kind(value))
     if problem is not None and "Unknown option" in problem:
         raise InputError(f"option {where}: hpipm has no option '{name}'")
     return value

@@ -247,10 +247,7 @@ class StageLayout:
         if flag != FATROP_SUCCESS:
             raise StructuredFailure(f"fatrop stopped without converging (return flag {flag} after "
                                     f"{iterations} iterations)", attempt)
-        violation = self.tr.violation(w)
-        if not np.isfinite(violation) or violation > CONVERGED_VIOLATION:
-            raise StructuredFailure(f"fatrop reported success but its answer violates the constraints "
-                                    f"by {violation:.1e} (scaled)", attempt)
+        self._check_answer(w, "fatrop reported success", attempt)
         return result
 
     def solve_sqp(self, w0_tr: np.ndarray, opts) -> dict:
@@ -271,12 +268,15 @@ class StageLayout:
         except RuntimeError as exc:  # CasADi raised inside an evaluation or the QP
             raise StructuredFailure(f"sqp-hpipm: {_last_line(exc)}") from None
         w = self.from_stages(res.pop("w_stages"))
+        self._check_answer(w, "sqp-hpipm converged", {"iterations": res["iterations"], "wall_s": res["timings_s"]["ipopt"]})
+        return {"w": w, **res}
+
+    def _check_answer(self, w: np.ndarray, who: str, attempt: dict):
+        """:class:`StructuredFailure` unless ``w`` meets the transcription's own rows to
+        :data:`CONVERGED_VIOLATION` (scaled): a structured solver's success is checked, not trusted."""
         violation = self.tr.violation(w)
         if not np.isfinite(violation) or violation > CONVERGED_VIOLATION:
-            raise StructuredFailure(f"sqp-hpipm converged but its answer violates the constraints by "
-                                    f"{violation:.1e} (scaled)", {"iterations": res["iterations"],
-                                                                  "wall_s": res["timings_s"]["ipopt"]})
-        return {"w": w, **res}
+            raise StructuredFailure(f"{who} but its answer violates the constraints by {violation:.1e} (scaled)", attempt)
 
 
 def _last_line(exc: BaseException) -> str:
@@ -399,12 +399,16 @@ def _known(name: str, kind: str) -> str | None:
     return None
 
 
+def value_kind(value) -> str:
+    """bool, int, float or str: the kind of a probe value that stands for an option's ``value``."""
+    return "bool" if isinstance(value, bool) else "int" if isinstance(value, int) else (
+        "float" if isinstance(value, float) else "str")
+
+
 def check_fatrop_option(name: str, value, where: str):
     """``value`` if fatrop has option ``name`` (tried on a toy problem, once per name); a one-line
     InputError naming ``where`` otherwise."""
-    kind = "bool" if isinstance(value, bool) else "int" if isinstance(value, int) else (
-        "float" if isinstance(value, float) else "str")
-    problem = _known(name, kind)
+    problem = _known(name, value_kind(value))
     if problem is not None and "not supported" in problem:
         raise InputError(f"option {where}: fatrop has no option '{name}'")
     if isinstance(value, float) and not np.isfinite(value):

@@ -12,7 +12,7 @@ from racebench.options import resolve
 from racebench.plugins.solvers.mintime import MintimeSolver
 from racebench.plugins.tracks.builtin import BuiltinTracks
 from racebench.raceline import Raceline
-from tests.mintime.helpers import circle
+from tests.mintime.helpers import centerline_start, circle
 
 SOLVER = MintimeSolver()
 
@@ -46,7 +46,7 @@ def test_stage_blocks_are_mirrored_to_their_absolute_eigenvalues(circle_sqp):
     tr, sqp = circle_sqp
     m = tr.stages.mapped
     rng = np.random.default_rng(3)
-    w = np.clip(tr.stages.to_stages(tr.pack(*_seed(tr))), tr.stages.lbx, tr.stages.ubx)
+    w = np.clip(tr.stages.to_stages(centerline_start(tr)), tr.stages.lbx, tr.stages.ubx)
     H = m.hess_lag_full(w, [], 1.0, rng.normal(size=len(tr.stages.lbg)))[1]
     H_full = np.zeros((sqp.n_new, sqp.n_new))
     r, c = (np.asarray(a) for a in H.sparsity().get_triplet())
@@ -65,7 +65,7 @@ def test_stage_blocks_are_mirrored_to_their_absolute_eigenvalues(circle_sqp):
 
 def test_sqp_from_the_centerline_reaches_ipopts_lap_on_the_circle(circle_sqp):
     tr, _sqp = circle_sqp
-    w0 = tr.pack(*_seed(tr))
+    w0 = centerline_start(tr)
     ref = tr.solve_ipopt(w0)
     sol = tr.solve(w0)
     assert ref.success and sol.nlp_solver == "sqp-hpipm" and not sol.fallback_reason
@@ -116,9 +116,3 @@ def test_an_unknown_hpipm_option_is_one_clear_error(roboracer):
     assert resolve(SOLVER, {"hpipm.iter_max": "50"})["hpipm"] == {"iter_max": 50}
     assert SqpOptions().hpipm == {}
 
-
-def _seed(tr):
-    from racebench.mintime.solve import initial_point
-
-    init = initial_point(tr, Raceline(tr.grid.track, np.zeros(tr.grid.n)), tr.cfg)
-    return init.x, init.u, init.xc, init.gamma_c

@@ -12,7 +12,7 @@ from racebench.options import resolve
 from racebench.plugins.solvers.mintime import MintimeSolver
 from racebench.plugins.tracks.builtin import BuiltinTracks
 from racebench.raceline import Raceline
-from tests.mintime.helpers import circle
+from tests.mintime.helpers import centerline_start, circle
 
 SOLVER = MintimeSolver()
 
@@ -42,7 +42,7 @@ def test_fatrop_from_the_centerline_reaches_ipopts_lap(circle_fatrop):
     lap within 0.01 %. At fatrop's default LU pivot tolerance it never finished its first
     iteration here (the stall guard stopped it)."""
     tr = circle_fatrop
-    w0 = tr.pack(*_seed_arrays(tr))
+    w0 = centerline_start(tr)
     ref = tr.solve_ipopt(w0)
     sol = tr.solve(w0)
     assert ref.success and sol.nlp_solver == "fatrop" and not sol.fallback_reason
@@ -87,7 +87,7 @@ def test_fatrop_from_ipopts_optimum_stays_at_its_lap(hairpin_runs, f1):
     track, ipopt, _forced = hairpin_runs
     cfg = parse_options({"step_m": "40", "nlp_solver": "fatrop"}, f1)
     tr = Transcription(track, f1, cfg)
-    ref = tr.solve_ipopt(tr.pack(*_seed_arrays(tr)))
+    ref = tr.solve_ipopt(centerline_start(tr))
     assert ref.success and ref.lap_time_s == pytest.approx(ipopt.raceline.lap_time_s, rel=1e-9)
     sol = tr.solve(ref.w, ipopt={"mu_init": 1e-6, "bound_push": 1e-6, "bound_frac": 1e-6})
     assert sol.nlp_solver == "fatrop" and not sol.fallback_reason
@@ -106,13 +106,6 @@ def test_fatrop_from_the_centerline_reaches_ipopts_lap_on_a_builtin_track(hairpi
     assert run.status == "ok" and run.solver_status == "Solve_Succeeded"
     assert run.metrics["nlp_solver_fatrop"] == 1.0 and run.metrics.get("nlp_fallback", 0.0) == 0.0
     assert run.raceline.lap_time_s == pytest.approx(ipopt.raceline.lap_time_s, rel=1e-4)
-
-
-def _seed_arrays(tr):
-    from racebench.mintime.solve import initial_point
-
-    init = initial_point(tr, Raceline(tr.grid.track, np.zeros(tr.grid.n)), tr.cfg)
-    return init.x, init.u, init.xc, init.gamma_c
 
 
 @pytest.mark.slow
