@@ -5,7 +5,8 @@
 
 Variants (``min_curvature(track, 2.5)``, ``mc``'s defaults, 2 m step), by key:
 
-- ``default``: today's path.
+- ``default``: the path before PIQP (``backend="clarabel"``), which every lever below varies;
+  ``piqp``: the default since (each QP through PIQP, Clarabel for one it does not solve).
 - second round: ``reuse03`` / ``reuse_all`` (one Clarabel solver per call reused through
   ``update``; ``REUSE_ROWS_RATIO`` 0.3 / unlimited), ``guess`` (the equality-QP guess from the last
   exact answer's active bounds, ``active_guess``), ``both`` (the two, ratio 0.3).
@@ -232,7 +233,7 @@ def _with_qp_class(make_class, stat: str, **kw):
 
         qp_for0, solve._qp_for = solve._qp_for, qp_for
         try:
-            res = mc.min_curvature(track, width, **kw)
+            res = mc.min_curvature(track, width, backend="clarabel", **kw)
         finally:
             solve._qp_for = qp_for0
         res.history[0][stat] = getattr(made[0], stat)
@@ -252,10 +253,10 @@ def _coarse(track, width_m: float, factor: int, tol_radpm: float | None):
     s_closed = np.append(track.s_m, track.length_m)
     bounds = tuple(np.interp(coarse.s_m, s_closed, np.append(b, b[0])) for b in (lb, ub))
     kw = {} if tol_radpm is None else {"tol_radpm": tol_radpm}
-    res_c = mc.min_curvature(coarse, width_m, bounds_m=bounds, **kw)
+    res_c = mc.min_curvature(coarse, width_m, bounds_m=bounds, backend="clarabel", **kw)
     d_c = np.append(res_c.d_m, res_c.d_m[0])
     start = CubicSpline(np.append(coarse.s_m, coarse.length_m), d_c, bc_type="periodic")(track.s_m)
-    res = mc.min_curvature(track, width_m, start_m=start)
+    res = mc.min_curvature(track, width_m, start_m=start, backend="clarabel")
     res.history[0]["coarse"] = res_c.history[1:]
     return res
 
@@ -265,20 +266,24 @@ def variants() -> dict:
     from racebench import mincurv as mc
     import racebench.mincurv.qp as qp
 
+    def clarabel(track, width, **kw):
+        return mc.min_curvature(track, width, backend="clarabel", **kw)
+
     def with_ratio(ratio, fn=None, **kw):
         def call(track, width):
             ratio0, qp.REUSE_ROWS_RATIO = qp.REUSE_ROWS_RATIO, ratio
             try:
-                return fn(track, width) if fn else mc.min_curvature(track, width, **kw)
+                return fn(track, width) if fn else clarabel(track, width, **kw)
             finally:
                 qp.REUSE_ROWS_RATIO = ratio0
         return call
 
     return {
-        "default": ("default", lambda t, w: mc.min_curvature(t, w)),
+        "default": ("default before PIQP (backend clarabel)", clarabel),
+        "piqp": ("PIQP for each QP, Clarabel where it fails (the default since)", lambda t, w: mc.min_curvature(t, w, backend="piqp")),
         "reuse03": ("reuse_solver (ratio 0.3)", with_ratio(0.3, reuse_solver=True)),
         "reuse_all": ("reuse_solver (unlimited rows)", with_ratio(1e9, reuse_solver=True)),
-        "guess": ("active_guess", lambda t, w: mc.min_curvature(t, w, active_guess=True)),
+        "guess": ("active_guess", lambda t, w: clarabel(t, w, active_guess=True)),
         "both": ("both (ratio 0.3)", with_ratio(0.3, reuse_solver=True, active_guess=True)),
         "coarse2": ("coarse ×2 (4 m) IQP, then full grid", lambda t, w: _coarse(t, w, 2, None)),
         "coarse3": ("coarse ×3 (6 m) IQP, then full grid", lambda t, w: _coarse(t, w, 3, None)),
@@ -289,8 +294,8 @@ def variants() -> dict:
                         with_ratio(1e9, fn=_with_qp_class(_reuse_loose_class, "updates"))),
         "kkt_guess": ("active_guess, each equality QP one sparse LU of its KKT",
                       _with_qp_class(_kkt_qp_class, "kkt", active_guess=True)),
-        "screen02": ("screen_m 0.2 m", lambda t, w: mc.min_curvature(t, w, screen_m=0.2)),
-        "screen01": ("screen_m 0.1 m", lambda t, w: mc.min_curvature(t, w, screen_m=0.1)),
+        "screen02": ("screen_m 0.2 m", lambda t, w: clarabel(t, w, screen_m=0.2)),
+        "screen01": ("screen_m 0.1 m", lambda t, w: clarabel(t, w, screen_m=0.1)),
     }
 
 

@@ -64,12 +64,13 @@ def test_circle_reference_curvature_is_one_over_r():
     (20.0, 2.0, 8.0, 2.0, 0.25),  # asymmetric: much more room outside
     (50.0, 1.0, 6.0, 2.0, 0.0),  # inner limit at the reference line
 ])
+@pytest.mark.parametrize("backend", ["piqp", "clarabel"])
 def test_ring_line_is_the_outer_border_less_half_width_and_margin(radius_m, w_left_m, w_right_m,
-                                                                  width_m, margin_m):
+                                                                  width_m, margin_m, backend):
     # ∫κ²ds = 2π/r falls with r: the minimum-curvature line on a ring is its outer limit
     track = circle(radius_m=radius_m, w_left_m=w_left_m, w_right_m=w_right_m,
                    n=max(int(2 * np.pi * radius_m / 1.0), 128))
-    res = mc.min_curvature(track, width_m=width_m, margin_m=margin_m, min_spacing_ratio=0.0)
+    res = mc.min_curvature(track, width_m=width_m, margin_m=margin_m, min_spacing_ratio=0.0, backend=backend)
     outer = -(w_right_m - 0.5 * width_m - margin_m)  # d < 0 is away from the centre
     assert res.converged
     assert np.allclose(res.d_m, outer, atol=1e-6)
@@ -79,7 +80,7 @@ def test_ring_line_is_the_outer_border_less_half_width_and_margin(radius_m, w_le
     assert res.objective == pytest.approx(2 * np.pi / (radius_m - outer), rel=1e-3)  # ∫κ²ds
     # unweighted Σκ² (N/r²) also falls with r
     flat = mc.min_curvature(track, width_m=width_m, margin_m=margin_m, min_spacing_ratio=0.0,
-                            weighted=False)
+                            weighted=False, backend=backend)
     assert np.allclose(flat.d_m, outer, atol=1e-6)
 
 
@@ -232,6 +233,41 @@ def test_backends_agree():
     assert via_cvxpy.objective == pytest.approx(direct.objective, rel=1e-7)
 
 
+@pytest.mark.parametrize("track_name", ["builtin:chicane", "tum:Spielberg"])
+def test_piqp_reaches_clarabels_optimum(track_name):
+    # the default backend: PIQP for each QP (bounds as variable bounds, nothing screened); the
+    # same optimum as Clarabel's QPs, screened and early as they are (docs/mincurv.md: 21 TUM
+    # tracks within 3 mm and 1e-7)
+    kind, name = track_name.split(":")
+    if kind == "tum":
+        from racebench.plugins.tracks.tum import TumTracks
+        tum_root()
+        track = TumTracks().load(name, 2.0)
+    else:
+        from racebench.plugins.tracks.builtin import BuiltinTracks
+        track = BuiltinTracks().load(name, 2.0)
+    via_piqp = mc.min_curvature(track, 2.5)
+    via_clarabel = mc.min_curvature(track, 2.5, backend="clarabel")
+    assert via_piqp.converged and via_clarabel.converged
+    assert sum(h["qp_fallbacks"] for h in via_piqp.history) == 0  # PIQP solved every QP itself
+    assert via_piqp.objective == pytest.approx(via_clarabel.objective, rel=1e-6)
+    assert np.max(np.abs(via_piqp.d_m - via_clarabel.d_m)) < 0.01
+    assert np.all((via_piqp.d_m >= via_piqp.lower_m) & (via_piqp.d_m <= via_piqp.upper_m))
+
+
+def test_a_qp_piqp_does_not_solve_is_solved_by_clarabel(monkeypatch):
+    # PIQP stopped after one iteration on every QP: each is solved by Clarabel exactly as the
+    # clarabel backend solves it, so the line is Clarabel's to the last bit
+    import racebench.mincurv.qp as qp
+
+    b = ellipse(a_m=50.0, b_m=36.0, half_width_m=5.0)
+    clarabel_only = mc.min_curvature(b, width_m=2.0, backend="clarabel")
+    monkeypatch.setattr(qp, "PIQP_MAX_ITER", 1)
+    res = mc.min_curvature(b, width_m=2.0)
+    assert [h["qp_fallbacks"] for h in res.history[1:]] == [1] * res.iterations
+    assert np.array_equal(res.d_m, clarabel_only.d_m) and res.objective == clarabel_only.objective
+
+
 def test_infeasible_bounds_name_the_track_and_the_first_s():
     n = 200
     t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
@@ -340,7 +376,7 @@ def test_a_screened_qp_whose_answer_crosses_a_dropped_bound_is_solved_again():
     from racebench.plugins.tracks.builtin import BuiltinTracks
 
     track = BuiltinTracks().load("hairpin", 2.0)
-    first = mc.min_curvature(track, 2.0, max_iterations=1)  # the line after one QP
+    first = mc.min_curvature(track, 2.0, max_iterations=1, backend="clarabel")  # the line after one QP
     lin = mc.linearize(mc._points(track, first.d_m))
     qd = _qp_data(track, lin, first.d_m, first.lower_m, first.upper_m, True)
     all_bounds = _ClarabelQP(track.n_points, 200)
@@ -382,7 +418,7 @@ def _hairpin_qp():
     from racebench.plugins.tracks.builtin import BuiltinTracks
 
     track = BuiltinTracks().load("hairpin", 2.0)
-    first = mc.min_curvature(track, 2.0, max_iterations=1)
+    first = mc.min_curvature(track, 2.0, max_iterations=1, backend="clarabel")
     lin = mc.linearize(mc._points(track, first.d_m))
     return track, _qp_data(track, lin, first.d_m, first.lower_m, first.upper_m, True)
 
@@ -436,11 +472,13 @@ def test_reuse_and_active_guess_reach_the_default_optimum_and_repeat_bit_identic
     from racebench.plugins.tracks.builtin import BuiltinTracks
 
     track = BuiltinTracks().load("chicane", 2.0)
-    default = mc.min_curvature(track, 2.0)
-    res = mc.min_curvature(track, 2.0, **opts)
+    default = mc.min_curvature(track, 2.0, backend="clarabel")
+    res = mc.min_curvature(track, 2.0, backend="clarabel", **opts)
     assert res.converged
     assert res.objective == pytest.approx(default.objective, rel=1e-6)
     assert np.max(np.abs(res.d_m - default.d_m)) < 0.01
-    mc.min_curvature(BuiltinTracks().load("hairpin", 2.0), 2.0, **opts)  # something else in between
-    again = mc.min_curvature(track, 2.0, **opts)
+    mc.min_curvature(BuiltinTracks().load("hairpin", 2.0), 2.0, backend="clarabel", **opts)  # something else in between
+    again = mc.min_curvature(track, 2.0, backend="clarabel", **opts)
+    with pytest.raises(InputError, match="clarabel backend"):
+        mc.min_curvature(track, 2.0, **opts)  # PIQP's QPs have no solver to reuse or guess for
     assert np.array_equal(again.d_m, res.d_m) and again.objective == res.objective

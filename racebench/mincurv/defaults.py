@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 
-BACKENDS = ("clarabel", "cvxpy")
+BACKENDS = ("piqp", "clarabel", "cvxpy")
+DEFAULT_BACKEND = "piqp"
+"""PIQP for each QP (Clarabel for one it does not solve): 40 % less time than Clarabel alone over the
+21 TUM tracks, lines within 3 mm (docs/mincurv.md)."""
 DEFAULT_MAX_ITERATIONS = 20
 DEFAULT_TOL_RADPM = 1e-3
 DEFAULT_QP_MAX_ITER = 200  # Clarabel's own default

@@ -1,6 +1,6 @@
 """The options of the minimum-curvature line (``-o mincurv.<key>=<value>``) and their typed form.
 
-Light on purpose (no scipy, no Clarabel): the ``mincurv`` and ``mc`` plugins register these options.
+Light on purpose (no scipy, no QP solver): the ``mincurv`` and ``mc`` plugins register these options.
 """
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ from typing import TYPE_CHECKING
 from racebench.limits import MAX_HALF_WIDTH_M
 from racebench.options import Option
 from racebench.mincurv.defaults import (
-    BACKENDS, DEFAULT_ACTIVE_GUESS, DEFAULT_EARLY_STEP_M, DEFAULT_EARLY_TOL, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO,
+    BACKENDS, DEFAULT_ACTIVE_GUESS, DEFAULT_BACKEND, DEFAULT_EARLY_STEP_M, DEFAULT_EARLY_TOL, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO,
     DEFAULT_QP_MAX_ITER, DEFAULT_REUSE_SOLVER, DEFAULT_SCREEN_M, DEFAULT_TOL_RADPM, DEFAULT_WEIGHTED,
 )
 
-if TYPE_CHECKING:  # the solver (scipy, Clarabel) is imported by solve(), not with the options
+if TYPE_CHECKING:  # the solver (scipy, PIQP, Clarabel) is imported by solve(), not with the options
     from racebench.mincurv.solve import MinCurvResult
     from racebench.track import Track
 
@@ -25,11 +25,11 @@ OPTIONS: tuple[Option, ...] = (
     Option("weighted", bool, DEFAULT_WEIGHTED, "true: minimize ∫κ²ds (a property of the line); false: Σκ² over the grid points"),
     Option("iterations", int, DEFAULT_MAX_ITERATIONS, "IQP iteration cap", low=1),
     Option("tol_radpm", float, DEFAULT_TOL_RADPM, "stop when the largest curvature change between IQP iterations is below [rad/m]", low=0, low_open=True),
-    Option("backend", str, "clarabel", "clarabel: Clarabel's API directly; cvxpy: the same QP through cvxpy", choices=BACKENDS),
-    Option("qp_max_iter", int, DEFAULT_QP_MAX_ITER, "Clarabel's iteration limit per QP", low=1),
+    Option("backend", str, DEFAULT_BACKEND, "piqp: PIQP for each QP, Clarabel for one it does not solve; clarabel: Clarabel's API directly; cvxpy: the same QP through cvxpy (Clarabel)", choices=BACKENDS),
+    Option("qp_max_iter", int, DEFAULT_QP_MAX_ITER, "the QP solver's iteration limit per QP (PIQP's at most 40, then Clarabel's)", low=1),
     Option("min_spacing_ratio", float, DEFAULT_MIN_SPACING_RATIO, "the line keeps 1 − d·κ_ref ≥ this (see frame_bounds)", low=0, high=1, high_open=True),
     Option("screen_m", float, DEFAULT_SCREEN_M, "QPs after the first get only the bounds within this + the last step of the line [m], checked against the rest (0: all bounds; same optimum)", low=0, high=2 * MAX_HALF_WIDTH_M),
-    Option("early_tol", float, DEFAULT_EARLY_TOL, "Clarabel's gap/feasibility tolerance for the first QP and those after a step larger than early_step_m (0: every QP at Clarabel's 1e-8, the old path)", low=0, high=1, high_open=True),
+    Option("early_tol", float, DEFAULT_EARLY_TOL, "the QP solver's gap/feasibility tolerance for the first QP and those after a step larger than early_step_m (0: every QP at 1e-8, the old path)", low=0, high=1, high_open=True),
     Option("early_step_m", float, DEFAULT_EARLY_STEP_M, "QPs after a step of the line larger than this [m] are early (early_tol); later ones are solved to 1e-8", low=0, high=2 * MAX_HALF_WIDTH_M),
     Option("reuse_solver", bool, DEFAULT_REUSE_SOLVER, "one Clarabel solver per call: later QPs with the same or a few fewer rows go through its data update (measured: no gain)"),
     Option("active_guess", bool, DEFAULT_ACTIVE_GUESS, "exact QPs after an exact one: first try the last answer's active bounds as equalities, kept if it is the QP's optimum (measured: no gain)"),
@@ -46,7 +46,7 @@ class MinCurvOptions:
     weighted: bool = DEFAULT_WEIGHTED
     iterations: int = DEFAULT_MAX_ITERATIONS
     tol_radpm: float = DEFAULT_TOL_RADPM
-    backend: str = "clarabel"
+    backend: str = DEFAULT_BACKEND
     qp_max_iter: int = DEFAULT_QP_MAX_ITER
     min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO
     screen_m: float = DEFAULT_SCREEN_M

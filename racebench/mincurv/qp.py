@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import clarabel
 import numpy as np
+import piqp
 import scipy.sparse as sp
 
 from racebench.errors import RacebenchError
@@ -394,6 +395,76 @@ class _ClarabelQP:
         return np.concatenate([np.arange(2 * n), 2 * n + np.flatnonzero(near_u), 3 * n + np.flatnonzero(near_l)])
 
 
+class _PiqpQP(_ClarabelQP):
+    """The same QP through PIQP (a proximal interior-point method), falling back to Clarabel.
+
+    PIQP takes the bounds on α as variable bounds (x_l ≤ z ≤ x_u), which enter its KKT system as
+    a diagonal: the system is the 5N of P and the 2N spline rows instead of Clarabel's 7N, and an
+    iteration costs about a third of Clarabel's (docs/mincurv.md). Nothing is screened. Its cost
+    is scaled by :data:`PIQP_COST_SCALE` (the QP's own scale, ∫κ²ds ~ 0.1, leaves PIQP's dual
+    residual stalling). A QP PIQP does not solve within :data:`PIQP_MAX_ITER` (or ``qp_max_iter``)
+    iterations is solved by Clarabel, as the ``clarabel`` backend would solve it (``fallbacks``
+    counts them). A new PIQP solver per QP, nothing kept: the same call gives bit-identical
+    results whatever ran before.
+    """
+
+    def __init__(self, n: int, qp_max_iter: int, reuse: bool = False, guess: bool = False):
+        super().__init__(n, qp_max_iter, reuse, guess)
+        idx = np.arange(n)
+        lo, up = (idx - 1) % n, (idx + 1) % n
+        self._eq = _Assembler(np.concatenate([np.tile(idx, 6), np.tile(idx + n, 6)]), np.concatenate([
+            lo, idx, up, n + lo, n + idx, n + up, lo, idx, up, 2 * n + lo, 2 * n + idx, 2 * n + up]), (2 * n, 3 * n))
+        self.fallbacks = 0
+        """QPs that PIQP did not solve (Clarabel solved them)."""
+        self.timings_s.update({"piqp_setup": 0.0, "piqp_solve": 0.0})
+
+    def solve(self, qd: _QpData, screen: tuple[np.ndarray, float] | None = None, tol: float | None = None):
+        """The QP's solution (α, M^x, M^y), status and PIQP's iterations; ``tol`` (if given) is
+        its tolerance instead of 1e-8 (absolute and relative, primal, dual and gap)."""
+        n = self.n
+        t0 = time.perf_counter()
+        p_data, q, _ = self.assemble(qd)
+        a_eq = self._eq.with_data(self._eq.data(np.concatenate([
+            qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
+            qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up])))
+        x_l, x_u = np.full(3 * n, -np.inf), np.full(3 * n, np.inf)
+        x_l[:n], x_u[:n] = qd.lb, qd.ub
+        t1 = time.perf_counter()
+        self.timings_s["qp_assembly"] += t1 - t0
+        solver = piqp.SparseSolver()
+        settings = solver.settings
+        settings.max_iter = min(PIQP_MAX_ITER, self.qp_max_iter)
+        settings.reg_lower_limit = PIQP_REG_LOWER_LIMIT
+        eps = tol or PIQP_TOL
+        settings.eps_abs = settings.eps_rel = settings.eps_duality_gap_abs = settings.eps_duality_gap_rel = eps
+        solver.setup(self._p.with_data(p_data * PIQP_COST_SCALE), q * PIQP_COST_SCALE, a_eq,
+                     np.concatenate([qd.rx, qd.ry]), x_l=x_l, x_u=x_u)
+        t2 = time.perf_counter()
+        status = solver.solve()
+        self.solves += 1
+        self.builds += 1
+        self.timings_s["piqp_setup"] += t2 - t1
+        self.timings_s["piqp_solve"] += time.perf_counter() - t2
+        iterations = int(solver.result.info.iter)
+        if status != piqp.PIQP_SOLVED:
+            self.fallbacks += 1
+            *sol, status, its = super().solve(qd, screen, tol)
+            return (*sol, status, iterations + its)
+        x = np.asarray(solver.result.x)
+        return x[:n], x[n: 2 * n], x[2 * n:], "Solved", iterations
+
+
+PIQP_COST_SCALE = 1e5
+"""PIQP's cost is the QP's × this (docs/mincurv.md: 1e2 … 1e5 tried on the 21 TUM tracks' QPs)."""
+PIQP_REG_LOWER_LIMIT = 1e-9
+"""The floor of PIQP's proximal regularization (its default, 1e-10, let the dual residual stall on
+the last QPs of some tracks: docs/mincurv.md)."""
+PIQP_TOL = 1e-8
+"""PIQP's absolute and relative tolerances of an exact QP (Clarabel's: 1e-8)."""
+PIQP_MAX_ITER = 40
+"""PIQP's iterations per QP before Clarabel solves it (a solved QP takes 13–26)."""
+
+
 def _row_subset(a_mat: sp.csc_matrix, rows: np.ndarray) -> sp.csc_matrix:
     """A's rows ``rows`` (sorted) as CSC, its stored zeros kept: the same pattern for the same rows."""
     if len(rows) == a_mat.shape[0]:
@@ -518,8 +589,8 @@ def _qp_for(backend: str, n: int, qp_max_iter: int, reuse: bool = False, guess: 
     calls saved 3 %, within the noise; a solver reused through ``update`` lives within one call
     only, ``reuse``, and saved nothing: docs/mincurv.md). cvxpy: the compiled DPP problem is
     kept per N (structure only, no solver state), since compiling costs more than a solve."""
-    if backend == "clarabel":
-        return _ClarabelQP(n, qp_max_iter, reuse, guess)
+    if backend in ("clarabel", "piqp"):
+        return (_ClarabelQP if backend == "clarabel" else _PiqpQP)(n, qp_max_iter, reuse, guess)
     key = (backend, n, qp_max_iter)
     qp = _CACHE.get(key)
     if qp is None:

@@ -10,7 +10,7 @@ import numpy as np
 from racebench.errors import InputError
 from racebench.track import Track
 from racebench.mincurv.defaults import (
-    BACKENDS, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM,
+    BACKENDS, DEFAULT_BACKEND, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_SPACING_RATIO, DEFAULT_QP_MAX_ITER, DEFAULT_TOL_RADPM,
     DEFAULT_ACTIVE_GUESS, DEFAULT_EARLY_STEP_M, DEFAULT_EARLY_TOL, DEFAULT_REUSE_SOLVER, DEFAULT_SCREEN_M, DEFAULT_WEIGHTED, _OK_STATUSES,
 )
 from racebench.mincurv.geometry import (
@@ -32,12 +32,13 @@ class MinCurvResult:
     """Outer (IQP) iterations, i.e. QPs solved."""
     converged: bool
     solver_status: str
-    """Clarabel's status of the last QP."""
+    """The QP solver's status of the last QP ("Solved" from PIQP, else Clarabel's own)."""
     lower_m: np.ndarray
     upper_m: np.ndarray
     timings_s: dict[str, float] = field(default_factory=dict)
     """Wall time [s]: setup (the QP's pattern), jacobian (the QP data at each line), qp (solving
-    the QPs; the Clarabel backend splits it into qp_assembly, clarabel_setup, clarabel_solve),
+    the QPs; the piqp and clarabel backends split it into qp_assembly, piqp_setup, piqp_solve,
+    clarabel_setup, clarabel_solve),
     step_control (each new line's true cost, backtracking), linearize (jacobian + step_control),
     total."""
     history: list[dict[str, float]] = field(default_factory=list)
@@ -64,7 +65,7 @@ def min_curvature(
     weighted: bool = DEFAULT_WEIGHTED,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     tol_radpm: float = DEFAULT_TOL_RADPM,
-    backend: str = "clarabel",
+    backend: str = DEFAULT_BACKEND,
     bounds_m: tuple[np.ndarray, np.ndarray] | None = None,
     qp_max_iter: int = DEFAULT_QP_MAX_ITER,
     min_spacing_ratio: float = DEFAULT_MIN_SPACING_RATIO,
@@ -86,15 +87,17 @@ def min_curvature(
     step lowers Σκ². ``linearization``: ``exact`` (the chord knots and first derivatives move
     with the line, :func:`curvature_jacobian`) or ``frozen`` (Heilmeier et al.: both frozen,
     which favours the inside of a corner: on a ring it stops where the frozen model says so).
-    Raises :class:`InputError` for infeasible bounds or bad options, :class:`QpFailure` when
-    Clarabel does not solve a QP. ``bounds_m`` = (lb, ub) replaces the bounds from
+    ``backend``: ``piqp`` (default: PIQP for each QP, Clarabel for one PIQP does not solve),
+    ``clarabel`` (Clarabel alone, the path before) or ``cvxpy`` (Clarabel through cvxpy). Raises
+    :class:`InputError` for infeasible bounds or bad options, :class:`QpFailure` when Clarabel
+    does not solve a QP. ``bounds_m`` = (lb, ub) replaces the bounds from
     ``width_m``/``margin_m`` (used to compare with another line inside that line's own limits);
-    ``qp_max_iter`` is Clarabel's iteration limit per QP; ``min_spacing_ratio``: see
-    :func:`frame_bounds`. ``screen_m`` > 0 (Clarabel backend): the QPs after the first get only
+    ``qp_max_iter`` is the QP solver's iteration limit per QP; ``min_spacing_ratio``: see
+    :func:`frame_bounds`. ``screen_m`` > 0 (Clarabel, also where it stands in for PIQP): the QPs after the first get only
     the bounds within ``screen_m`` + the last step's largest |Δd| of the current line, and the
     answer is checked against all others (re-solved with those it crosses: the same optimum,
     ~10 % less CPU time; 0: every QP gets all bounds, the path before this option). ``early_tol``
-    > 0 (Clarabel backend, exact linearization): the first QP, and those after a step that moved the line by more
+    > 0 (piqp and clarabel backends, exact linearization): the first QP, and those after a step that moved the line by more
     than ``early_step_m``, are solved to this gap and feasibility tolerance instead of Clarabel's
     1e-8 (~20 % fewer interior-point iterations); all later QPs (and the last one allowed) are
     solved to 1e-8, and an inexact QP never ends the IQP (0: every QP at 1e-8, the path before this option).
@@ -119,6 +122,9 @@ def min_curvature(
         raise InputError(f"early_tol must be in [0, 1) (got {early_tol})")
     if not (np.isfinite(early_step_m) and early_step_m >= 0):
         raise InputError(f"early_step_m must be ≥ 0 m (got {early_step_m})")
+    for name, value in (("reuse_solver", reuse_solver), ("active_guess", active_guess)):
+        if value and backend != "clarabel":
+            raise InputError(f"{name} applies to the clarabel backend (got backend '{backend}')")
     if int(qp_max_iter) < 1:
         raise InputError(f"qp_max_iter must be ≥ 1 (got {qp_max_iter})")
     t_start = time.perf_counter()
@@ -145,7 +151,7 @@ def min_curvature(
         alpha0 = np.clip(alpha0, lb, ub)
     alpha, lin, cost, k, converged, status, stop, history, timings, qp = _iqp(track, lb, ub, alpha0, **iqp)
     timings["linearize"] = timings["jacobian"] + timings["step_control"]
-    timings.update(getattr(qp, "timings_s", {}))  # the Clarabel backend's split of "qp"
+    timings.update(getattr(qp, "timings_s", {}))  # the piqp and clarabel backends' split of "qp"
     timings["total"] = time.perf_counter() - t_start
     return MinCurvResult(
         d_m=alpha, kappa_radpm=lin.kappa_radpm, objective=cost, iterations=k,
@@ -168,7 +174,7 @@ def _iqp(track: Track, lb: np.ndarray, ub: np.ndarray, alpha0: np.ndarray, *, we
     history: list[dict[str, float]] = [
         {"iteration": 0, "objective": cost, "dkappa_max_radpm": float("nan"),
          "lin_error_radpm": float("nan"), "qp_s": 0.0, "qp_iterations": 0, "step": 0.0, "qp_solves": 0,
-         "qp_tol": 0.0, "qp_builds": 0}
+         "qp_tol": 0.0, "qp_builds": 0, "qp_fallbacks": 0}
     ]
     converged, status, k, stop, last_step = False, "", 0, "iteration cap", 0.0
     tight = False  # once a QP is solved to Clarabel's full tolerance, all later ones are
@@ -177,15 +183,15 @@ def _iqp(track: Track, lb: np.ndarray, ub: np.ndarray, alpha0: np.ndarray, *, we
         qd = _qp_data(track, lin, alpha, lb, ub, weighted, exact=exact)
         timings["jacobian"] += time.perf_counter() - t0
         t0, solves, builds = time.perf_counter(), getattr(qp, "solves", 0), getattr(qp, "builds", 0)
-        # after the first QP: the bounds within screen_m + the last step of the line (Clarabel)
-        screen = (alpha, screen_m + last_step) if k > 1 and screen_m > 0 and backend == "clarabel" else None
-        # inexact QPs while the line still moves by metres: it is re-linearized anyway (Clarabel)
-        loose = (early_tol > 0 and backend == "clarabel" and exact and not tight and k < max_iterations
+        fallbacks = getattr(qp, "fallbacks", 0)
+        # after the first QP: the bounds within screen_m + the last step of the line (Clarabel's)
+        screen = (alpha, screen_m + last_step) if k > 1 and screen_m > 0 and backend != "cvxpy" else None
+        # inexact QPs while the line still moves by metres: it is re-linearized anyway
+        loose = (early_tol > 0 and backend != "cvxpy" and exact and not tight and k < max_iterations
                  and (k == 1 or last_step > early_step_m))
         tol = early_tol if loose else None
         tight = tight or not loose
-        a_qp, mx, my, status, qp_iters = (qp.solve(qd) if backend != "clarabel"
-                                          else qp.solve(qd, screen, tol))
+        a_qp, mx, my, status, qp_iters = qp.solve(qd) if backend == "cvxpy" else qp.solve(qd, screen, tol)
         dt = time.perf_counter() - t0
         timings["qp"] += dt
         if status not in _OK_STATUSES or a_qp is None:
@@ -218,6 +224,7 @@ def _iqp(track: Track, lb: np.ndarray, ub: np.ndarray, alpha0: np.ndarray, *, we
             "lin_error_radpm": lin_error, "qp_s": dt, "qp_iterations": qp_iters,
             "step": step if accepted else 0.0, "qp_solves": getattr(qp, "solves", solves + 1) - solves,
             "qp_tol": tol or 0.0, "qp_builds": getattr(qp, "builds", builds + 1) - builds,
+            "qp_fallbacks": getattr(qp, "fallbacks", 0) - fallbacks,
         })
         if loose and (not accepted or dkappa_step < tol_radpm):
             tight = True  # an inexact QP neither stops nor ends the IQP: the next QP is exact

@@ -74,7 +74,7 @@ def test_options_change_the_limits_and_backends_agree(registry, f1):
     ({"widht_m": "2"}, "unknown option 'mincurv.widht_m' \\(did you mean 'width_m'\\?\\)"),
     ({"weighted": "maybe"}, "mincurv.weighted='maybe': must be true or false"),
     ({"iterations": "many"}, "mincurv.iterations='many': must be a whole number"),
-    ({"backend": "osqp"}, "mincurv.backend='osqp': must be one of clarabel, cvxpy"),
+    ({"backend": "osqp"}, "mincurv.backend='osqp': must be one of piqp, clarabel, cvxpy"),
     ({"margin_m": "5"}, "track ellipse: too narrow"),
     ({"width_m": "inf"}, "mincurv.width_m='inf': must be a finite number"),
     ({"margin_m": "1e308"}, "mincurv.margin_m='1e308': must be ≤ 1000"),
