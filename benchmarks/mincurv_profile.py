@@ -5,8 +5,10 @@
 
 Per track (2 m step, f1's 2.5 m optimization width, the ``mc`` defaults): the best of ``repeat``
 calls of ``min_curvature`` and that call's split: ``jacobian`` (the QP data at each line),
-``qp_assembly`` (P, q, A, b), ``clarabel_setup`` (Clarabel's constructor: equilibration, KKT
-ordering, symbolic factorization), ``clarabel_solve`` (its interior-point iterations),
+``qp_assembly`` (P, q, A, b), ``piqp_setup`` / ``piqp_solve`` (PIQP's set-up and its
+interior-point iterations; the default backend), ``clarabel_setup`` (Clarabel's constructor:
+equilibration, KKT ordering, symbolic factorization; where Clarabel solves a QP PIQP did not, or
+with ``--backend clarabel``), ``clarabel_solve`` (its interior-point iterations),
 ``step_control`` (each new line's true cost), the rest (bounds, the pattern); and the call's CPU
 time (``time.process_time``: on a shared machine closer to what an idle one would take). Nothing is cached
 between calls (no line cache, a fresh Clarabel solver per QP), so every call computes.
@@ -32,7 +34,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-SPLIT = ("jacobian", "qp_assembly", "clarabel_setup", "clarabel_solve", "step_control")
+BACKEND = None
+"""``--backend``: this checkout's ``min_curvature`` backend (None: its default)."""
+SPLIT = ("jacobian", "qp_assembly", "piqp_setup", "piqp_solve", "clarabel_setup", "clarabel_solve", "step_control")
 
 
 def measure(names: list[str], repeat: int, out_npz: str | None) -> list[dict]:
@@ -48,12 +52,12 @@ def measure(names: list[str], repeat: int, out_npz: str | None) -> list[dict]:
         best = None
         for _ in range(repeat):
             t0, c0 = time.perf_counter(), time.process_time()
-            res = mc.min_curvature(track, width)
+            res = mc.min_curvature(track, width, **({"backend": BACKEND} if BACKEND else {}))
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             if best is None or wall < best[0]:
                 best = (wall, cpu, res)
         wall, cpu, res = best
-        split = {k: res.timings_s.get(k, float("nan")) for k in SPLIT}
+        split = {k: res.timings_s.get(k, 0.0) for k in SPLIT}  # an older revision has no PIQP
         rows.append({"track": name, "n": track.n_points, "wall_s": wall, "cpu_s": cpu, "iqp": res.iterations,
                      "ipm": int(sum(h["qp_iterations"] for h in res.history)), "objective": res.objective,
                      "other_s": wall - sum(v for v in split.values() if np.isfinite(v)), **split})
@@ -70,7 +74,8 @@ def child(rev_dir: Path | None, names, repeat, npz) -> list[dict]:
     # an exported revision has no checkout beside the data: tell it where this one found them
     data = root_of("tracks/tum-racetrack-database")
     env = dict(os.environ, PYTHONPATH=str(rev_dir or ROOT), **({DATA_ENV: str(data)} if data else {}))
-    cmd = [sys.executable, __file__, "--child", "--tracks", ",".join(names), "--repeat", str(repeat), "--npz", npz]
+    cmd = [sys.executable, __file__, "--child", "--tracks", ",".join(names), "--repeat", str(repeat), "--npz", npz,
+           *(["--backend", BACKEND] if BACKEND and rev_dir is None else [])]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=ROOT)
     if proc.returncode:
         sys.exit(f"error: the measurement with racebench from {rev_dir or ROOT} failed:\n{proc.stderr}")
@@ -88,8 +93,9 @@ def export(rev: str, into: Path) -> Path:
 
 
 def table(rows: list[dict]) -> str:
-    out = ["| track | N | IQP it | Clarabel it | total s | jacobian | QP assembly | Clarabel setup | "
-           "Clarabel IPM | step control | other |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    out = ["| track | N | IQP it | QP solver it | total s | jacobian | QP assembly | PIQP setup | PIQP IPM | "
+           "Clarabel setup | Clarabel IPM | step control | other |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         out.append(f"| {r['track']} | {r['n']} | {r['iqp']} | {r['ipm']} | {r['wall_s']:.3f} | "
                    + " | ".join(f"{r[k]:.3f}" for k in SPLIT) + f" | {r['other_s']:.3f} |")
@@ -115,6 +121,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--compare", default=None, help="git revision whose racebench/ is the 'before'")
     ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--backend", default=None, help="this checkout's backend (default: its default)")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--npz", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -124,6 +131,8 @@ def main() -> None:
         from racebench.harness.plugins import load_registry
 
         names = load_registry().track_providers["tum"].names()
+    global BACKEND
+    BACKEND = args.backend
     if args.child:
         print(json.dumps(measure(names, args.repeat, args.npz)))
         return
@@ -134,7 +143,7 @@ def main() -> None:
     if args.compare is None:
         rows = measure(names, args.repeat, None)
         load1 = os.getloadavg()[0]
-        print(f"Machine: {info['cpu_count']} cores ({info['cpu']}), clarabel {info['version_clarabel']}; "
+        print(f"Machine: {info['cpu_count']} cores ({info['cpu']}), piqp {info['version_piqp']}, clarabel {info['version_clarabel']}; "
               f"load average (1 min) {load0:.2f} before, {load1:.2f} after; best of {args.repeat} calls.\n")
         print(table(rows))
         print("\n" + SUMMARY_HEAD.format("`min_curvature` per TUM track"))
@@ -153,7 +162,7 @@ def main() -> None:
         dobj = max(abs(best["new"][n]["objective"] / best["old"][n]["objective"] - 1) for n in names)
         same = all(np.array_equal(old_lines[n], new_lines[n]) for n in names)
     load1 = os.getloadavg()[0]
-    print(f"Machine: {info['cpu_count']} cores ({info['cpu']}), clarabel {info['version_clarabel']}; "
+    print(f"Machine: {info['cpu_count']} cores ({info['cpu']}), piqp {info['version_piqp']}, clarabel {info['version_clarabel']}; "
           f"load average (1 min) {load0:.2f} before, {load1:.2f} after; best of {args.repeat} calls × "
           f"{args.rounds} alternating rounds.\n")
     print(table([best["new"][n] for n in names]))

@@ -9,7 +9,7 @@ import subprocess
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-LIBRARIES = ["numpy", "scipy", "pandas", "casadi", "cvxpy", "clarabel", "torch", "pluggy"]
+LIBRARIES = ["numpy", "scipy", "pandas", "casadi", "cvxpy", "clarabel", "piqp", "torch", "pluggy"]
 
 
 @functools.cache
