@@ -10,6 +10,11 @@ from dataclasses import asdict, dataclass
 
 from racebench.f1nn.features import Windows
 
+LOSSES = ("mse", "l1")
+"""The direct variant's training losses (:attr:`TrainConfig.loss`)."""
+KEEPS = ("best", "last")
+"""Which epoch's weights a direct member keeps (:attr:`TrainConfig.keep`)."""
+
 AUGMENTATIONS = ("mirror",)
 """Copies of the training laps that may be added: the mirror image (:meth:`LapArrays.mirrored`),
 whose expert line is the mirrored line. A lap driven the other way round is *not* augmentation:
@@ -52,6 +57,11 @@ class TrainConfig:
     """direct: mirror-equivariant network, d = (f(x) − f(mirror x)) / 2."""
     corridor: bool = False
     """direct: corridor-aware output, d = corridor centre + tanh(y) × (half width − 1.25 m)."""
+    loss: str = "mse"
+    """direct: the training loss on d, ``mse`` or ``l1`` (mean absolute error)."""
+    keep: str = "best"
+    """direct: which weights a member keeps: ``best`` (the epoch with the lowest validation loss) or
+    ``last`` (the end of the one-cycle schedule, where the learning rate has decayed to ~0)."""
 
     @property
     def windows(self) -> Windows:
@@ -64,10 +74,12 @@ class TrainConfig:
         return d
 
 
-VARIANT_DEFAULTS = {"direct": dict(channels=32, lr=3e-3, epochs=100, augment=("mirror",), corridor=True)}
+VARIANT_DEFAULTS = {"direct": dict(channels=32, lr=3e-3, epochs=100, augment=("mirror",), corridor=True,
+                                   members=3, keep="last")}
 """Where a variant's defaults differ from :class:`TrainConfig`'s (those of the autoregressive ones). The
-direct ones are those of its shipped checkpoints: corridor-aware output and 100 epochs, chosen over
-150 epochs on the validation tracks (docs/f1nn.md, "The shipped checkpoints")."""
+direct ones are those of its shipped checkpoints: corridor-aware output, 100 epochs, the weights at
+the schedule's end, three members; chosen among seven settings on the validation tracks (docs/f1nn.md,
+"The shipped checkpoints")."""
 
 
 def train_config(variant: str, **options) -> TrainConfig:

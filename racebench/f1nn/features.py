@@ -39,8 +39,8 @@ LENGTH_SCALE_M = 10.0
 VARIANTS = ("study", "residual", "direct")
 """study: the study's autoregressive network; residual: the same on top of the mc line;
 direct: the whole lap in one convolutional pass (:mod:`racebench.f1nn.lapnet`), no mc line."""
-DEFAULT_VARIANT = "residual"
-"""The variant with the lower mean held-out RMSE (docs/f1nn.md, Table I)."""
+DEFAULT_VARIANT = "direct"
+"""Closest to the expert lines held out (RMSE and MAE) and needs no mc line (docs/f1nn.md, Table I)."""
 
 
 @dataclass(frozen=True)

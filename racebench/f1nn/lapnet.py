@@ -141,7 +141,7 @@ def member_forward(member: ConvStack, x: torch.Tensor, symmetric: bool) -> torch
     return 0.5 * (member(x) - member(mirror_features(x)))
 
 
-def lap_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-    """Mean squared error of the scaled offsets (the direct variant's loss; see docs/f1nn.md for
-    the curvature- and corridor-aware losses that were measured and not kept)."""
-    return F.mse_loss(pred, target)
+def lap_loss(pred: torch.Tensor, target: torch.Tensor, kind: str = "mse") -> torch.Tensor:
+    """The direct variant's loss on the scaled offsets: ``mse`` (mean squared error) or ``l1`` (mean
+    absolute error; see docs/f1nn.md for the curvature-aware loss that was measured and not kept)."""
+    return F.l1_loss(pred, target) if kind == "l1" else F.mse_loss(pred, target)

@@ -144,7 +144,8 @@ def _lap_data(laps: list[LapArrays], net: LapNetConfig) -> list[tuple[np.ndarray
 def _train_direct(train, val, cfg: TrainConfig, on_epoch) -> TrainResult:
     """The direct network: each member from its own seed; an epoch cuts every training lap into
     crops of ``cfg.crop`` samples at a random phase; the validation loss is the loss on the whole
-    validation laps; each member keeps its best epoch (the history is the members' mean)."""
+    validation laps; each member keeps its best epoch or its last (``cfg.keep``; the history is the
+    members' mean)."""
     net = lapnet_config(cfg)
     data, val_data = _lap_data(augmented(train, cfg.augment), net), _lap_data(val, net)
     model = LapNet(net)
@@ -183,29 +184,31 @@ def _train_member(member, data, val_data, cfg: TrainConfig, rng, reach: int) -> 
             x = torch.from_numpy(np.stack([data[i][0][:, (s + offsets) % data[i][0].shape[1]] for i, s in pick]))
             y = torch.from_numpy(np.stack([data[i][1][(s + offsets[reach:-reach]) % len(data[i][1])] for i, s in pick]))
             opt.zero_grad(set_to_none=True)
-            loss = lap_loss(member_forward(member, x, cfg.symmetric), y)
+            loss = lap_loss(member_forward(member, x, cfg.symmetric), y, cfg.loss)
             loss.backward()
             opt.step()
             sched.step()
             total += float(loss.detach()) * len(pick)
         row = {"epoch": epoch, "train_loss": total / len(crops),
-               "val_loss": _lap_val_loss(member, val_data, reach, cfg.symmetric) if val_data else float("nan")}
+               "val_loss": _lap_val_loss(member, val_data, reach, cfg.symmetric, cfg.loss) if val_data else float("nan")}
         history.append(row)
         score = row["val_loss"] if val_data else row["train_loss"]
-        if score < best[0]:
+        if cfg.keep == "best" and score < best[0]:
             best = (score, copy.deepcopy(member.state_dict()), epoch)
+    if cfg.keep == "last":
+        return history, cfg.epochs
     member.load_state_dict(best[1])
     return history, best[2]
 
 
 @torch.no_grad()
-def _lap_val_loss(member, val_data, reach: int, symmetric: bool = False) -> float:
+def _lap_val_loss(member, val_data, reach: int, symmetric: bool = False, loss: str = "mse") -> float:
     """The loss over whole validation laps (padded periodically), sample-weighted."""
     member.eval()
     total = count = 0
     for x, y in val_data:
         idx = np.arange(-reach, len(y) + reach) % len(y)
         total += float(lap_loss(member_forward(member, torch.from_numpy(np.ascontiguousarray(x[:, idx]))[None], symmetric),
-                                torch.from_numpy(y)[None])) * len(y)
+                                torch.from_numpy(y)[None], loss)) * len(y)
         count += len(y)
     return total / count

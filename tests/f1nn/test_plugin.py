@@ -113,7 +113,8 @@ def _every_builtin_and_tum_track(tum_track):
 
 @pytest.mark.filterwarnings("ignore::racebench.errors.Notice")  # the figure-eight's crossover
 @pytest.mark.skipif(not select.shipped("direct")[1], reason="no direct checkpoints shipped")
-def test_direct_line_stays_inside_the_corridor_on_every_builtin_and_tum_track(tum_track):
+def test_the_default_line_stays_inside_the_corridor_on_every_builtin_and_tum_track(tum_track):
+    # the default variant (direct) with its shipped checkpoints, the defaults of the plugin
     from racebench.f1nn.inference import clip_to_corridor
     from racebench.vehicle import load_vehicle
 
@@ -122,7 +123,8 @@ def test_direct_line_stays_inside_the_corridor_on_every_builtin_and_tum_track(tu
     init, checked = F1nnInitializer(), 0
     for track in _every_builtin_and_tum_track(tum_track):
         vehicle = load_vehicle(VEHICLES / f"{track.vehicle}.toml")
-        line = init.generate(track, vehicle, {"variant": "direct", "checkpoint": "auto"})
+        line = init.generate(track, vehicle, resolve(init))
+        assert line.info["variant"] == "direct"
         half = vehicle.optimization_width_m / 2
         assert np.all(line.d_m <= track.w_left_m - half + 1e-9), track.name
         assert np.all(line.d_m >= -track.w_right_m + half - 1e-9), track.name

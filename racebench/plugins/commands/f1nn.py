@@ -17,7 +17,7 @@ from rich.table import Table
 from racebench import hookimpl, limits
 from racebench.data import cache_dir
 from racebench.errors import InputError
-from racebench.f1nn.config import AUGMENTATIONS, VARIANT_DEFAULTS, TrainConfig, train_config
+from racebench.f1nn.config import AUGMENTATIONS, KEEPS, LOSSES, VARIANT_DEFAULTS, TrainConfig, train_config
 from racebench.f1nn.features import VARIANTS
 from racebench.harness.progress import Steps
 
@@ -86,9 +86,16 @@ def _check_stride(stride: int, tracks: dict) -> None:
 @click.option("--corridor-output/--plain-output", default=None,
               help="direct: d = corridor centre + tanh(y) × (half width − 1.25 m), never outside, or d = the "
                    "network's output (default: corridor, as the shipped checkpoints; docs/f1nn.md)")
+@click.option("--members", type=click.IntRange(1), default=None,
+              help="direct: networks per model from seeds seed, seed + 1, …, their lines averaged (default: 1)")
+@click.option("--loss", type=click.Choice(LOSSES), default=None,
+              help="direct: mean squared (mse) or absolute (l1) error of d")
+@click.option("--keep", type=click.Choice(KEEPS), default=None,
+              help="direct: the weights of the epoch with the lowest validation loss (best) or of the "
+                   "schedule's end (last)")
 @click.option("--install", is_flag=True, help="copy the checkpoints into the package (racebench/f1nn/checkpoints)")
 def train(variant, history, future, target, epochs, stride, augment, history_noise_m, seed, folds,
-          no_all_tracks, dataset_dir, out_dir, corridor_output, install):
+          no_all_tracks, dataset_dir, out_dir, corridor_output, members, loss, keep, install):
     """Train F1-NN (leave-3-tracks-out folds + all tracks) and score every held-out track."""
     import torch
 
@@ -114,7 +121,7 @@ def train(variant, history, future, target, epochs, stride, augment, history_noi
     for v in variants:
         cfg = train_config(v, history=history, future=future, target=target, epochs=epochs, stride=stride,
                            augment=_augment(augment), history_noise_m=history_noise_m, seed=seed,
-                           corridor=corridor_output)
+                           corridor=corridor_output, members=members, loss=loss, keep=keep)
         with Steps(console, n_models * cfg.epochs, v, every=cfg.epochs) as steps:  # in a log: a line per model
 
             def on_epoch(fold, row):

@@ -19,7 +19,7 @@ class F1nnInitializer:
     description = "F1-NN: learned expert-like line from track geometry (leave-track-out checkpoints)"
     options = (
         Option("variant", str, DEFAULT_VARIANT,
-               "direct (whole lap in one pass, no mc line) | study (autoregressive) | "
+               "direct (default: the whole lap in one pass, no mc line) | study (autoregressive) | "
                "residual (d_expert − d_mc on top of the mc line)", choices=VARIANTS),
         Option("checkpoint", str, "auto",
                "checkpoint file or 'auto' (held-out fold for dataset tracks, all-tracks elsewhere)"),
