@@ -48,6 +48,12 @@ DIRECT_CORNER_M, DIRECT_PULL = 200.0, 0.3
 folds' validation tracks (benchmarks/f1nn_postprocess.py, docs/f1nn.md): the squared-error
 network's line is too near the middle of the corridor and slow under QSS; the autoregressive
 variants keep their plain low-pass (pull 0)."""
+PULL_MIN_CORNERS = 5
+"""The pull acts on laps at least this many corner lengths long (F1 domain: 1 km). On a shorter lap
+its corner-scale waves are the lap's own lowest harmonics, and it bends the whole line against
+the corridor: `builtin:roboracer-l` (a 170 m lap in the F1 domain) QSS 12.07 s with the pull
+against 6.92 s without (centre line 6.89 s); on the F1-size builtin tracks (1.4–3.6 km) it changes
+the QSS lap by −4.6 … +1.4 % (docs/f1nn.md)."""
 CORRIDOR_REACH_M = 40.0
 """Where the line would leave the corridor it is pulled back over this distance each side."""
 
@@ -75,7 +81,8 @@ def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.nda
     default: the checkpoint's ``output_gain``, chosen on its validation tracks (1 if absent).
     ``cutoff_m``: the low-pass cutoff (F1 domain; 0: none); ``corner_m`` and ``pull``: the pull
     towards a lower path curvature of :func:`path_lowpass` (0: none; default: :data:`DIRECT_PULL` for
-    the direct variant, 0 for the others); benchmarks/f1nn_postprocess.py.
+    the direct variant on a lap of at least :data:`PULL_MIN_CORNERS` corners, 0 otherwise);
+    benchmarks/f1nn_postprocess.py.
     """
     if ckpt.variant == "residual" and d_mc_m is None:
         raise ValueError("the residual variant needs the mc line d_mc_m")
@@ -88,7 +95,8 @@ def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.nda
         line, steps = autoregress(ckpt.model, lap.geometry(ckpt.variant), ckpt.windows, chains)
         line = periodic_gaussian(line, smooth_samples)
     if pull is None:
-        pull = DIRECT_PULL if ckpt.variant == "direct" else 0.0
+        long_lap = lap.n * SAMPLE_STEP_M >= PULL_MIN_CORNERS * corner_m
+        pull = DIRECT_PULL if ckpt.variant == "direct" and long_lap else 0.0
     line = path_lowpass(line * LENGTH_SCALE_M, lap.kappa_radpm, SAMPLE_STEP_M, cutoff_m, corner_m, pull) / LENGTH_SCALE_M
     d = periodic_interp(s_f, line * LENGTH_SCALE_M / sigma, track.length_m, track.s_m)
     d = d * (ckpt.meta.get("output_gain", 1.0) if gain is None else gain)

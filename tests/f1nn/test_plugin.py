@@ -80,6 +80,13 @@ def test_shipped_model_on_the_roboracer_track(roboracer):
     line = init.generate(track, roboracer, resolve(init))
     half = roboracer.optimization_width_m / 2
     assert np.all(line.d_m <= track.w_left_m - half + 1e-9) and np.all(line.d_m >= -track.w_right_m + half - 1e-9)
+    # its lap is 170 m in the F1 domain, under PULL_MIN_CORNERS corner lengths: no pull, which
+    # there bends the whole line against the corridor (QSS 12.07 s with it, 6.92 s without)
+    from racebench.f1nn.inference import predict_track
+
+    ckpt = load_checkpoint(select.shipped("direct")[0], "direct")
+    no_pull = predict_track(ckpt, track, roboracer.optimization_width_m, pull=0.0).d_m
+    assert np.array_equal(line.d_m, no_pull)
 
 
 def test_commands_hook_contributes_bench_train():
