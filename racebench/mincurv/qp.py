@@ -185,6 +185,23 @@ class _Assembler:
         return m
 
 
+def _spline_pattern(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, cols) of the 2N linearized spline rows in z = (α, M^x, M^y): row i of coordinate c
+    touches α and M^c at i − 1, i, i + 1 (periodic); values in :func:`_spline_values`' order."""
+    idx = np.arange(n)
+    lo, up = (idx - 1) % n, (idx + 1) % n
+    mx, my = n, 2 * n
+    rows = np.concatenate([np.tile(idx, 6), np.tile(idx + n, 6)])
+    cols = np.concatenate([lo, idx, up, mx + lo, mx + idx, mx + up, lo, idx, up, my + lo, my + idx, my + up])
+    return rows, cols
+
+
+def _spline_values(qd: _QpData) -> list[np.ndarray]:
+    """The spline rows' coefficients, in :func:`_spline_pattern`'s order."""
+    return [qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
+            qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up]
+
+
 class _ClarabelQP:
     """Clarabel's own API on sparse matrices; the pattern is built once per N (per call).
 
@@ -208,14 +225,11 @@ class _ClarabelQP:
     def __init__(self, n: int, qp_max_iter: int, reuse: bool = False, guess: bool = False):
         self.n, self.qp_max_iter, self.reuse = n, qp_max_iter, reuse
         idx = np.arange(n)
-        lo, up = (idx - 1) % n, (idx + 1) % n
+        up = (idx + 1) % n
         a_, mx, my = 0, n, 2 * n  # column offsets of α, M^x, M^y
-        rows = np.concatenate([np.tile(idx, 6), np.tile(idx + n, 6), idx + 2 * n, idx + 3 * n])
-        cols = np.concatenate([
-            a_ + lo, a_ + idx, a_ + up, mx + lo, mx + idx, mx + up,
-            a_ + lo, a_ + idx, a_ + up, my + lo, my + idx, my + up,
-            a_ + idx, a_ + idx])
-        self._a = _Assembler(rows, cols, (4 * n, 3 * n))
+        rows, cols = _spline_pattern(n)
+        self._a = _Assembler(np.concatenate([rows, idx + 2 * n, idx + 3 * n]),
+                             np.concatenate([cols, a_ + idx, a_ + idx]), (4 * n, 3 * n))
         # residual i touches these six variables, in the order of _J_KEYS
         self._vars = np.stack([a_ + idx, a_ + up, mx + idx, mx + up, my + idx, my + up])
         pr, pc = [], []
@@ -247,9 +261,7 @@ class _ClarabelQP:
         rows, then α ≤ ub and −α ≤ −lb) from the linearization."""
         n = self.n
         ones = np.ones(n)
-        a_data = self._a.data(np.concatenate([
-            qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
-            qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up, ones, -ones]))
+        a_data = self._a.data(np.concatenate([*_spline_values(qd), ones, -ones]))
         # (e + Σ_k J_k z_k)² = ½ zᵀPz + qᵀz + eᵀe with P_kk = 2 J_k², P_kl = 2 J_k J_l (upper
         # triangle, pairs in _PAIRS order) and q_k = 2 J_k e; summed over the residual blocks
         # (same variables). One (6, N) array per block: the same products, in the same order, as
@@ -410,10 +422,7 @@ class _PiqpQP(_ClarabelQP):
 
     def __init__(self, n: int, qp_max_iter: int, reuse: bool = False, guess: bool = False):
         super().__init__(n, qp_max_iter, reuse, guess)
-        idx = np.arange(n)
-        lo, up = (idx - 1) % n, (idx + 1) % n
-        self._eq = _Assembler(np.concatenate([np.tile(idx, 6), np.tile(idx + n, 6)]), np.concatenate([
-            lo, idx, up, n + lo, n + idx, n + up, lo, idx, up, 2 * n + lo, 2 * n + idx, 2 * n + up]), (2 * n, 3 * n))
+        self._eq = _Assembler(*_spline_pattern(n), (2 * n, 3 * n))
         self.fallbacks = 0
         """QPs that PIQP did not solve (Clarabel solved them)."""
         self.timings_s.update({"piqp_setup": 0.0, "piqp_solve": 0.0})
@@ -424,9 +433,7 @@ class _PiqpQP(_ClarabelQP):
         n = self.n
         t0 = time.perf_counter()
         p_data, q, _ = self.assemble(qd)
-        a_eq = self._eq.with_data(self._eq.data(np.concatenate([
-            qd.gx[0], qd.gx[1], qd.gx[2], qd.t_lo, qd.t_di, qd.t_up,
-            qd.gy[0], qd.gy[1], qd.gy[2], qd.t_lo, qd.t_di, qd.t_up])))
+        a_eq = self._eq.with_data(self._eq.data(np.concatenate(_spline_values(qd))))
         x_l, x_u = np.full(3 * n, -np.inf), np.full(3 * n, np.inf)
         x_l[:n], x_u[:n] = qd.lb, qd.ub
         t1 = time.perf_counter()

@@ -88,6 +88,8 @@ def _check_stride(stride: int, tracks: dict) -> None:
                    "network's output (default: corridor, as the shipped checkpoints; docs/f1nn.md)")
 @click.option("--members", type=click.IntRange(1), default=None,
               help="direct: networks per model from seeds seed, seed + 1, …, their lines averaged (default: 1)")
+@click.option("--symmetric", is_flag=True, default=None,
+              help="direct: a mirror-equivariant network, d = (f(x) − f(mirror x)) / 2 (twice the work per line)")
 @click.option("--loss", type=click.Choice(LOSSES), default=None,
               help="direct: mean squared (mse) or absolute (l1) error of d")
 @click.option("--keep", type=click.Choice(KEEPS), default=None,
@@ -95,7 +97,7 @@ def _check_stride(stride: int, tracks: dict) -> None:
                    "schedule's end (last)")
 @click.option("--install", is_flag=True, help="copy the checkpoints into the package (racebench/f1nn/checkpoints)")
 def train(variant, history, future, target, epochs, stride, augment, history_noise_m, seed, folds,
-          no_all_tracks, dataset_dir, out_dir, corridor_output, members, loss, keep, install):
+          no_all_tracks, dataset_dir, out_dir, corridor_output, symmetric, members, loss, keep, install):
     """Train F1-NN (leave-3-tracks-out folds + all tracks) and score every held-out track."""
     import torch
 
@@ -121,7 +123,7 @@ def train(variant, history, future, target, epochs, stride, augment, history_noi
     for v in variants:
         cfg = train_config(v, history=history, future=future, target=target, epochs=epochs, stride=stride,
                            augment=_augment(augment), history_noise_m=history_noise_m, seed=seed,
-                           corridor=corridor_output, members=members, loss=loss, keep=keep)
+                           corridor=corridor_output, symmetric=symmetric, members=members, loss=loss, keep=keep)
         with Steps(console, n_models * cfg.epochs, v, every=cfg.epochs) as steps:  # in a log: a line per model
 
             def on_epoch(fold, row):
