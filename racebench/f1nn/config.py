@@ -78,8 +78,8 @@ VARIANT_DEFAULTS = {"direct": dict(channels=32, lr=3e-3, epochs=100, augment=("m
                                    members=3, keep="last")}
 """Where a variant's defaults differ from :class:`TrainConfig`'s (those of the autoregressive ones). The
 direct ones are those of its shipped checkpoints: corridor-aware output, 100 epochs, the weights at
-the schedule's end, three members; chosen among seven settings on the validation tracks (docs/f1nn.md,
-"The shipped checkpoints")."""
+the schedule's end, three members; chosen on the validation tracks (docs/f1nn.md, "The shipped
+checkpoints" and "Third round")."""
 
 
 def train_config(variant: str, **options) -> TrainConfig:

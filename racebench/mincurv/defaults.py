@@ -5,8 +5,8 @@ from __future__ import annotations
 
 BACKENDS = ("piqp", "clarabel", "cvxpy")
 DEFAULT_BACKEND = "piqp"
-"""PIQP for each QP (Clarabel for one it does not solve): 40 % less time than Clarabel alone over the
-21 TUM tracks, lines within 3 mm (docs/mincurv.md)."""
+"""PIQP for each QP (Clarabel for one it does not solve): ~37 % less time than Clarabel alone over the
+21 TUM tracks (idle), lines within 2.4 mm of its (docs/mincurv.md, "PIQP")."""
 DEFAULT_MAX_ITERATIONS = 20
 DEFAULT_TOL_RADPM = 1e-3
 DEFAULT_QP_MAX_ITER = 200  # Clarabel's own default
