@@ -28,7 +28,7 @@ Variants (``min_curvature(track, 2.5)``, ``mc``'s defaults, 2 m step), by key:
 
 Each track runs every variant in turn, ``rounds`` times; per variant: CPU time
 (``time.process_time``, best per track over the rounds) median, max and sum over the tracks,
-Clarabel iterations, QPs (coarse ones in brackets) and Clarabel solvers built, and the largest
+QP solver iterations (Clarabel's; PIQP's for ``piqp``), QPs (coarse ones in brackets) and solvers built, and the largest
 distance of the line and relative objective difference from the default's. Prints a markdown
 table with the machine's load average.
 """
@@ -332,7 +332,7 @@ def main() -> None:
     info = machine_info()
     print(f"Machine: {info['cpu_count']} cores ({info['cpu']}), clarabel {info['version_clarabel']}; load average "
           f"(1 min) {load0:.2f} before, {load1:.2f} after; best CPU time of {args.rounds} interleaved rounds.\n")
-    print("| variant | CPU median s | CPU max s | CPU sum s | Clarabel it | QPs (coarse) | solvers built | "
+    print("| variant | CPU median s | CPU max s | CPU sum s | QP solver it | QPs (coarse) | solvers built | "
           "max Δd m (track) | max rel Δobjective |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     base = res["default"]

@@ -34,13 +34,12 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-BACKEND = None
-"""``--backend``: this checkout's ``min_curvature`` backend (None: its default)."""
 SPLIT = ("jacobian", "qp_assembly", "piqp_setup", "piqp_solve", "clarabel_setup", "clarabel_solve", "step_control")
 
 
-def measure(names: list[str], repeat: int, out_npz: str | None) -> list[dict]:
-    """One row per track: best wall time of ``repeat`` calls and that call's split."""
+def measure(names: list[str], repeat: int, out_npz: str | None, backend: str | None = None) -> list[dict]:
+    """One row per track: best wall time of ``repeat`` calls and that call's split (``backend``:
+    ``min_curvature``'s, None for its default)."""
     from racebench import mincurv as mc
     from racebench.harness.plugins import load_registry
 
@@ -52,7 +51,7 @@ def measure(names: list[str], repeat: int, out_npz: str | None) -> list[dict]:
         best = None
         for _ in range(repeat):
             t0, c0 = time.perf_counter(), time.process_time()
-            res = mc.min_curvature(track, width, **({"backend": BACKEND} if BACKEND else {}))
+            res = mc.min_curvature(track, width, **({"backend": backend} if backend else {}))
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             if best is None or wall < best[0]:
                 best = (wall, cpu, res)
@@ -67,7 +66,7 @@ def measure(names: list[str], repeat: int, out_npz: str | None) -> list[dict]:
     return rows
 
 
-def child(rev_dir: Path | None, names, repeat, npz) -> list[dict]:
+def child(rev_dir: Path | None, names, repeat, npz, backend: str | None = None) -> list[dict]:
     """``measure`` in a fresh process, importing racebench from ``rev_dir`` (or this checkout)."""
     from racebench.data import DATA_ENV, root_of
 
@@ -75,7 +74,7 @@ def child(rev_dir: Path | None, names, repeat, npz) -> list[dict]:
     data = root_of("tracks/tum-racetrack-database")
     env = dict(os.environ, PYTHONPATH=str(rev_dir or ROOT), **({DATA_ENV: str(data)} if data else {}))
     cmd = [sys.executable, __file__, "--child", "--tracks", ",".join(names), "--repeat", str(repeat), "--npz", npz,
-           *(["--backend", BACKEND] if BACKEND and rev_dir is None else [])]
+           *(["--backend", backend] if backend else [])]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=ROOT)
     if proc.returncode:
         sys.exit(f"error: the measurement with racebench from {rev_dir or ROOT} failed:\n{proc.stderr}")
@@ -131,17 +130,15 @@ def main() -> None:
         from racebench.harness.plugins import load_registry
 
         names = load_registry().track_providers["tum"].names()
-    global BACKEND
-    BACKEND = args.backend
     if args.child:
-        print(json.dumps(measure(names, args.repeat, args.npz)))
+        print(json.dumps(measure(names, args.repeat, args.npz, args.backend)))
         return
     from racebench.harness.machine import machine_info
 
     info = machine_info()
     load0 = os.getloadavg()[0]
     if args.compare is None:
-        rows = measure(names, args.repeat, None)
+        rows = measure(names, args.repeat, None, args.backend)
         load1 = os.getloadavg()[0]
         print(f"Machine: {info['cpu_count']} cores ({info['cpu']}), piqp {info['version_piqp']}, clarabel {info['version_clarabel']}; "
               f"load average (1 min) {load0:.2f} before, {load1:.2f} after; best of {args.repeat} calls.\n")
@@ -154,7 +151,7 @@ def main() -> None:
         best: dict[str, dict[str, dict]] = {"old": {}, "new": {}}
         for _ in range(args.rounds):
             for key, where in (("old", old_dir), ("new", None)):
-                for r in child(where, names, args.repeat, f"{tmp}/{key}.npz"):
+                for r in child(where, names, args.repeat, f"{tmp}/{key}.npz", None if where else args.backend):
                     if r["track"] not in best[key] or r["wall_s"] < best[key][r["track"]]["wall_s"]:
                         best[key][r["track"]] = r
         old_lines, new_lines = np.load(f"{tmp}/old.npz"), np.load(f"{tmp}/new.npz")

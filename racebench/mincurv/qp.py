@@ -420,8 +420,8 @@ class _PiqpQP(_ClarabelQP):
     results whatever ran before.
     """
 
-    def __init__(self, n: int, qp_max_iter: int, reuse: bool = False, guess: bool = False):
-        super().__init__(n, qp_max_iter, reuse, guess)
+    def __init__(self, n: int, qp_max_iter: int):
+        super().__init__(n, qp_max_iter)
         self._eq = _Assembler(*_spline_pattern(n), (2 * n, 3 * n))
         self.fallbacks = 0
         """QPs that PIQP did not solve (Clarabel solved them)."""
@@ -429,7 +429,8 @@ class _PiqpQP(_ClarabelQP):
 
     def solve(self, qd: _QpData, screen: tuple[np.ndarray, float] | None = None, tol: float | None = None):
         """The QP's solution (α, M^x, M^y), status and PIQP's iterations; ``tol`` (if given) is
-        its tolerance instead of 1e-8 (absolute and relative, primal, dual and gap)."""
+        its tolerance instead of 1e-8 (absolute and relative, primal, dual and gap). ``screen`` is
+        for Clarabel, where it solves a QP that PIQP did not (:meth:`_ClarabelQP.solve`)."""
         n = self.n
         t0 = time.perf_counter()
         p_data, q, _ = self.assemble(qd)
@@ -596,8 +597,10 @@ def _qp_for(backend: str, n: int, qp_max_iter: int, reuse: bool = False, guess: 
     calls saved 3 %, within the noise; a solver reused through ``update`` lives within one call
     only, ``reuse``, and saved nothing: docs/mincurv.md). cvxpy: the compiled DPP problem is
     kept per N (structure only, no solver state), since compiling costs more than a solve."""
-    if backend in ("clarabel", "piqp"):
-        return (_ClarabelQP if backend == "clarabel" else _PiqpQP)(n, qp_max_iter, reuse, guess)
+    if backend == "clarabel":
+        return _ClarabelQP(n, qp_max_iter, reuse, guess)
+    if backend == "piqp":  # reuse and guess are Clarabel's (min_curvature refuses them here)
+        return _PiqpQP(n, qp_max_iter)
     key = (backend, n, qp_max_iter)
     qp = _CACHE.get(key)
     if qp is None:

@@ -177,7 +177,7 @@ def _iqp(track: Track, lb: np.ndarray, ub: np.ndarray, alpha0: np.ndarray, *, we
          "qp_tol": 0.0, "qp_builds": 0, "qp_fallbacks": 0}
     ]
     converged, status, k, stop, last_step = False, "", 0, "iteration cap", 0.0
-    tight = False  # once a QP is solved to Clarabel's full tolerance, all later ones are
+    tight = False  # once a QP is solved to the full tolerance (1e-8), all later ones are
     for k in range(1, max_iterations + 1):
         t0 = time.perf_counter()
         qd = _qp_data(track, lin, alpha, lb, ub, weighted, exact=exact)
