@@ -43,11 +43,11 @@ SMOOTH_CUTOFF_M = 40.0
 """Waves of the network's line shorter than this (F1 domain) are damped, as in the expert lines
 it learned from (racebench.dataset.smoothing.CUTOFF_M): the autoregression's short wiggles are
 noise, and they would dominate the line's curvature and any speed profile on it."""
-DIRECT_CORNER_M, DIRECT_PULL = 200.0, 0.3
-"""The direct variant's pull towards a lower path curvature (:func:`path_lowpass`), chosen on the
-folds' validation tracks (benchmarks/f1nn_postprocess.py, docs/f1nn.md): the squared-error
-network's line is too near the middle of the corridor and slow under QSS; the autoregressive
-variants keep their plain low-pass (pull 0)."""
+DIRECT_CORNER_M, DIRECT_PULL = 200.0, 2.0
+"""The direct variant's pull towards a lower path curvature (:func:`path_lowpass`, inside the
+corridor), chosen on the folds' validation tracks (benchmarks/f1nn_postprocess.py, docs/f1nn.md):
+the squared-error network's line is too near the middle of the corridor; the autoregressive
+variants keep their plain low-pass (pull 0). Only corner⁴ × pull matters."""
 PULL_MIN_CORNERS = 5
 """The pull acts on laps at least this many corner lengths long (F1 domain: 1 km). On a shorter lap
 its corner-scale waves are the lap's own lowest harmonics, and it bends the whole line against
@@ -97,7 +97,9 @@ def predict_track(ckpt: Checkpoint, track: Track, width_m: float, d_mc_m: np.nda
     if pull is None:
         long_lap = lap.n * SAMPLE_STEP_M >= PULL_MIN_CORNERS * corner_m
         pull = DIRECT_PULL if ckpt.variant == "direct" and long_lap else 0.0
-    line = path_lowpass(line * LENGTH_SCALE_M, lap.kappa_radpm, SAMPLE_STEP_M, cutoff_m, corner_m, pull) / LENGTH_SCALE_M
+    bounds = lap_corridor(lap, width_m * sigma) if pull > 0 else None
+    line = path_lowpass(line * LENGTH_SCALE_M, lap.kappa_radpm, SAMPLE_STEP_M, cutoff_m, corner_m, pull,
+                        bounds) / LENGTH_SCALE_M
     d = periodic_interp(s_f, line * LENGTH_SCALE_M / sigma, track.length_m, track.s_m)
     d = d * (ckpt.meta.get("output_gain", 1.0) if gain is None else gain)
     if ckpt.variant == "residual":
@@ -178,15 +180,17 @@ def periodic_lowpass(values: np.ndarray, step_m: float, cutoff_m: float) -> np.n
     return np.fft.irfft(np.fft.rfft(values) / (1 + lam * d2**2), n=len(values))
 
 
-def path_lowpass(d_m: np.ndarray, kappa_ref_radpm: np.ndarray, step_m: float, cutoff_m: float,
-                 corner_m: float, pull: float) -> np.ndarray:
+def path_lowpass(d_m: np.ndarray, kappa_ref_radpm: np.ndarray, step_m: float, cutoff_m: float, corner_m: float,
+                 pull: float, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """``d_m`` smoothed as :func:`periodic_lowpass` and pulled towards a lower path curvature (FFT).
 
     The path's curvature is κ_ref + d'' to first order (left positive). The result minimizes
     Σ(x − d)² + λ_s Σ(D₂x)² + ``pull`` · λ_c Σ(D₂x + κ_ref)², λ = (length/2π)⁴ for ``cutoff_m``
     (λ_s) and ``corner_m`` (λ_c): the last term straightens the path the way the min-curvature
-    line does, most at waves of about ``corner_m`` (a corner's length), with no corridor to
-    respect (the pull-back to the corridor comes after). ``pull`` = 0 is :func:`periodic_lowpass`.
+    line does, most at waves of about ``corner_m`` (a corner's length). ``bounds`` = (lower,
+    upper) [m]: the same minimum subject to lower ≤ x ≤ upper, a banded QP (:func:`bounded_fit`)
+    solved only where the unbounded answer leaves them; without bounds the corridor pull-back comes
+    after, and its bumps cost the lap what the pull gained. ``pull`` = 0 is :func:`periodic_lowpass`.
     A squared-error network puts its line too near the middle where it is unsure; this moves it
     towards wide entries and apexes without the mc line's optimization (docs/f1nn.md).
     """
@@ -194,7 +198,44 @@ def path_lowpass(d_m: np.ndarray, kappa_ref_radpm: np.ndarray, step_m: float, cu
     d2 = -(2 - 2 * np.cos(omega)) / step_m**2  # symbol of the periodic second difference
     lam_s, lam_c = (cutoff_m / (2 * np.pi)) ** 4, pull * (corner_m / (2 * np.pi)) ** 4
     num = np.fft.rfft(d_m) - lam_c * d2 * np.fft.rfft(kappa_ref_radpm)
-    return np.fft.irfft(num / (1 + (lam_s + lam_c) * d2**2), n=len(d_m))
+    x = np.fft.irfft(num / (1 + (lam_s + lam_c) * d2**2), n=len(d_m))
+    if bounds is None or np.all((x >= bounds[0]) & (x <= bounds[1])):
+        return x
+    return bounded_fit(d_m, kappa_ref_radpm, step_m, lam_s + lam_c, lam_c, *bounds)
+
+
+def bounded_fit(d_m: np.ndarray, kappa_ref_radpm: np.ndarray, step_m: float, lam: float, lam_c: float,
+                lower_m: np.ndarray, upper_m: np.ndarray) -> np.ndarray:
+    """argmin ½Σ(x − d)² + ½λ Σ(D₂x)² + λ_c Σ κ_ref·D₂x subject to lower ≤ x ≤ upper (PIQP; D₂ the
+    periodic second difference over step²): :func:`path_lowpass`'s problem with the corridor as
+    bounds (λ = λ_s + λ_c). Its Hessian I + λ D₂ᵀD₂ is pentadiagonal apart from the periodic
+    corners, so an interior-point iteration costs O(N). Where PIQP does not converge: the
+    unbounded answer clipped to the bounds."""
+    import piqp
+    import scipy.sparse as sp
+
+    n = len(d_m)
+    i = np.arange(n)
+    d2 = sp.csc_matrix((np.repeat([1.0, -2.0, 1.0], n) / step_m**2,
+                        (np.tile(i, 3), np.r_[(i - 1) % n, i, (i + 1) % n])), shape=(n, n))
+    hessian = (sp.identity(n, format="csc") + lam * (d2.T @ d2)).tocsc()
+    q = lam_c * (d2.T @ kappa_ref_radpm) - d_m
+    solver = piqp.SparseSolver()
+    solver.setup(sp.triu(hessian, format="csc"), q, x_l=lower_m, x_u=upper_m)
+    if solver.solve() == piqp.PIQP_SOLVED:
+        x = np.asarray(solver.result.x)
+    else:
+        x = sp.linalg.spsolve(hessian, -q)
+    return np.clip(x, lower_m, upper_m)
+
+
+def lap_corridor(lap: LapArrays, width_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) of d [m] on the lap's grid for a vehicle ``width_m`` wide (both in the lap's
+    units); where the corridor is narrower than the vehicle, both are its middle."""
+    lower, upper = -lap.w_right_m + width_m / 2, lap.w_left_m - width_m / 2
+    narrow = lower > upper
+    mid = 0.5 * (lower + upper)
+    return np.where(narrow, mid, lower), np.where(narrow, mid, upper)
 
 
 def into_corridor(track: Track, d_m: np.ndarray, width_m: float, reach_m: float, rounds: int = 3) -> np.ndarray:

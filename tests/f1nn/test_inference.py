@@ -76,6 +76,37 @@ def test_path_lowpass_solves_its_least_squares_problem():
     assert np.allclose(path_lowpass(d, kappa, h, cutoff, corner, 0.0), periodic_lowpass(d, h, cutoff), atol=1e-12)
 
 
+def test_path_lowpass_inside_bounds_is_the_bounded_minimum():
+    """With bounds the answer is feasible and satisfies the QP's optimality (KKT) conditions: the
+    gradient is zero where no bound is active and points outwards where one is; with bounds it
+    never reaches it is the unbounded answer, bit for bit."""
+    import scipy.sparse as sp
+
+    from racebench.f1nn.inference import path_lowpass
+
+    rng = np.random.default_rng(1)
+    n, h, cutoff, corner, pull = 400, 2.0, 40.0, 200.0, 2.0
+    s = np.arange(n) * h
+    kappa = 0.01 * np.sin(2 * np.pi * s / 400.0) + 0.002 * rng.normal(size=n)
+    d = 3.0 * np.sin(2 * np.pi * s / 800.0) + 0.3 * rng.normal(size=n)
+    lower, upper = np.full(n, -4.0), np.full(n, 4.0)
+    x = path_lowpass(d, kappa, h, cutoff, corner, pull, (lower, upper))
+    free = path_lowpass(d, kappa, h, cutoff, corner, pull)
+    assert np.abs(free).max() > 5.0  # the unbounded pull leaves the corridor: the bounds matter
+    assert np.all(x >= lower) and np.all(x <= upper)
+    i = np.arange(n)
+    d2 = sp.csr_matrix((np.repeat([1.0, -2.0, 1.0], n) / h**2, (np.tile(i, 3), np.r_[(i - 1) % n, i, (i + 1) % n])))
+    lam_s, lam_c = (cutoff / (2 * np.pi)) ** 4, pull * (corner / (2 * np.pi)) ** 4
+    grad = x - d + (lam_s + lam_c) * (d2.T @ (d2 @ x)) + lam_c * (d2.T @ kappa)
+    tol = 1e-6 * np.abs(d2.T @ kappa).max() * lam_c  # the pull term's scale: ~1e4
+    at_lower, at_upper = x <= lower + 1e-6, x >= upper - 1e-6
+    assert at_lower.any() and at_upper.any()
+    assert np.abs(grad[~at_lower & ~at_upper]).max() < tol
+    assert np.all(grad[at_lower] > -tol) and np.all(grad[at_upper] < tol)
+    wide = (np.full(n, -1e3), np.full(n, 1e3))
+    assert np.array_equal(path_lowpass(d, kappa, h, cutoff, corner, pull, wide), free)
+
+
 def test_into_corridor_bends_away_from_a_limit_instead_of_notching():
     from racebench.f1nn.inference import clip_to_corridor, into_corridor
     from racebench.track import Track
