@@ -13,7 +13,8 @@ out (d | corr: d = centre of the corridor + tanh(y) x its half width), loss (mse
 lr (3e-3), wd (1e-4), ens (1: seeds per fold, averaged), seed (0), folds (0,1,2,3,4),
 useval (0), cw (100: weight of the second-difference term of loss=curv), cut (40: low-pass
 cutoff [m], 0: none), posts (0:0: corner:pull,... of the path-curvature pull,
-racebench.f1nn.inference.path_lowpass, one summary line each), save / load (a .pt file of the
+racebench.f1nn.inference.path_lowpass without bounds, as in the rounds it measured: the library
+now bounds it by the corridor, benchmarks/f1nn_postprocess.py; one summary line each), save / load (a .pt file of the
 trained networks: load skips the training). Without keys: the baseline row of the docs' table.
 Prints a line per held-out track and one summary line, with the QSS lap of the ``f1`` vehicle on
 the line against that on the expert line [%] (held-out: mean and max; val: mean).
