@@ -182,7 +182,8 @@ def periodic_lowpass(values: np.ndarray, step_m: float, cutoff_m: float) -> np.n
 
 def path_lowpass(d_m: np.ndarray, kappa_ref_radpm: np.ndarray, step_m: float, cutoff_m: float, corner_m: float,
                  pull: float, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
-    """``d_m`` smoothed as :func:`periodic_lowpass` and pulled towards a lower path curvature (FFT).
+    """``d_m`` smoothed as :func:`periodic_lowpass` and pulled towards a lower path curvature (FFT;
+    a QP where ``bounds`` bind).
 
     The path's curvature is κ_ref + d'' to first order (left positive). The result minimizes
     Σ(x − d)² + λ_s Σ(D₂x)² + ``pull`` · λ_c Σ(D₂x + κ_ref)², λ = (length/2π)⁴ for ``cutoff_m``
@@ -201,16 +202,17 @@ def path_lowpass(d_m: np.ndarray, kappa_ref_radpm: np.ndarray, step_m: float, cu
     x = np.fft.irfft(num / (1 + (lam_s + lam_c) * d2**2), n=len(d_m))
     if bounds is None or np.all((x >= bounds[0]) & (x <= bounds[1])):
         return x
-    return bounded_fit(d_m, kappa_ref_radpm, step_m, lam_s + lam_c, lam_c, *bounds)
+    fit = bounded_fit(d_m, kappa_ref_radpm, step_m, lam_s + lam_c, lam_c, *bounds)
+    return np.clip(x, *bounds) if fit is None else fit
 
 
 def bounded_fit(d_m: np.ndarray, kappa_ref_radpm: np.ndarray, step_m: float, lam: float, lam_c: float,
-                lower_m: np.ndarray, upper_m: np.ndarray) -> np.ndarray:
+                lower_m: np.ndarray, upper_m: np.ndarray) -> np.ndarray | None:
     """argmin ½Σ(x − d)² + ½λ Σ(D₂x)² + λ_c Σ κ_ref·D₂x subject to lower ≤ x ≤ upper (PIQP; D₂ the
     periodic second difference over step²): :func:`path_lowpass`'s problem with the corridor as
     bounds (λ = λ_s + λ_c). Its Hessian I + λ D₂ᵀD₂ is pentadiagonal apart from the periodic
-    corners, so an interior-point iteration costs O(N). Where PIQP does not converge: the
-    unbounded answer clipped to the bounds."""
+    corners, so an interior-point iteration costs O(N). None where PIQP does not converge (the
+    caller then clips the unbounded answer)."""
     import piqp
     import scipy.sparse as sp
 
@@ -218,15 +220,12 @@ def bounded_fit(d_m: np.ndarray, kappa_ref_radpm: np.ndarray, step_m: float, lam
     i = np.arange(n)
     d2 = sp.csc_matrix((np.repeat([1.0, -2.0, 1.0], n) / step_m**2,
                         (np.tile(i, 3), np.r_[(i - 1) % n, i, (i + 1) % n])), shape=(n, n))
-    hessian = (sp.identity(n, format="csc") + lam * (d2.T @ d2)).tocsc()
-    q = lam_c * (d2.T @ kappa_ref_radpm) - d_m
+    hessian = sp.triu(sp.identity(n, format="csc") + lam * (d2.T @ d2), format="csc")
     solver = piqp.SparseSolver()
-    solver.setup(sp.triu(hessian, format="csc"), q, x_l=lower_m, x_u=upper_m)
-    if solver.solve() == piqp.PIQP_SOLVED:
-        x = np.asarray(solver.result.x)
-    else:
-        x = sp.linalg.spsolve(hessian, -q)
-    return np.clip(x, lower_m, upper_m)
+    solver.setup(hessian, lam_c * (d2.T @ kappa_ref_radpm) - d_m, x_l=lower_m, x_u=upper_m)
+    if solver.solve() != piqp.PIQP_SOLVED:
+        return None
+    return np.clip(np.asarray(solver.result.x), lower_m, upper_m)
 
 
 def lap_corridor(lap: LapArrays, width_m: float) -> tuple[np.ndarray, np.ndarray]:
