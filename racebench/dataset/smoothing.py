@@ -34,6 +34,13 @@ DISPLACEMENT_CUTOFF_M = 150.0
 MIN_FOLD = 0.3
 
 
+def periodic_second_difference(n: int, step_m: float) -> sp.csr_matrix:
+    """D₂: (x_{i−1} − 2x_i + x_{i+1}) / step² on a closed lap of ``n`` points (sparse, periodic)."""
+    idx = np.arange(n)
+    return sp.csr_matrix((np.r_[np.ones(n), -2.0 * np.ones(n), np.ones(n)] / step_m ** 2,
+                          (np.r_[idx, idx, idx], np.r_[(idx - 1) % n, idx, (idx + 1) % n])), shape=(n, n))
+
+
 def fold_limits(track: Track, min_fold: float = MIN_FOLD) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper) of d where the Frenet frame stays valid: 1 − d·κ ≥ ``min_fold``."""
     k = track.kappa_radpm
@@ -91,9 +98,7 @@ def _penalized_fit(track: Track, target: np.ndarray, weight: np.ndarray, cutoff_
         raise RacebenchError(f"smoothing cutoff must be > 0 m (got {cutoff_m})")
     n, h = track.n_points, track.step_m
     lam = (cutoff_m / (2 * np.pi)) ** 4
-    idx = np.arange(n)
-    d2 = sp.csr_matrix((np.r_[np.ones(n), -2.0 * np.ones(n), np.ones(n)] / h ** 2,
-                        (np.r_[idx, idx, idx], np.r_[(idx - 1) % n, idx, (idx + 1) % n])), shape=(n, n))
+    d2 = periodic_second_difference(n, h)
     x = cp.Variable(n)
     objective = h * cp.sum_squares(cp.multiply(np.sqrt(weight), x - target)) + lam * h * cp.sum_squares(d2 @ x)
     constraints = []

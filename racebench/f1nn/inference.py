@@ -216,10 +216,10 @@ def bounded_fit(d_m: np.ndarray, kappa_ref_radpm: np.ndarray, step_m: float, lam
     import piqp
     import scipy.sparse as sp
 
+    from racebench.dataset.smoothing import periodic_second_difference
+
     n = len(d_m)
-    i = np.arange(n)
-    d2 = sp.csc_matrix((np.repeat([1.0, -2.0, 1.0], n) / step_m**2,
-                        (np.tile(i, 3), np.r_[(i - 1) % n, i, (i + 1) % n])), shape=(n, n))
+    d2 = periodic_second_difference(n, step_m)
     hessian = sp.triu(sp.identity(n, format="csc") + lam * (d2.T @ d2), format="csc")
     solver = piqp.SparseSolver()
     solver.setup(hessian, lam_c * (d2.T @ kappa_ref_radpm) - d_m, x_l=lower_m, x_u=upper_m)

@@ -87,14 +87,14 @@ def _check_stride(stride: int, tracks: dict) -> None:
               help="direct: d = corridor centre + tanh(y) × (half width − 1.25 m), never outside, or d = the "
                    "network's output (default: corridor, as the shipped checkpoints; docs/f1nn.md)")
 @click.option("--members", type=click.IntRange(1), default=None,
-              help="direct: networks per model from seeds seed, seed + 1, …, their lines averaged (default: 1)")
+              help="direct: networks per model from seeds seed, seed + 1, …, their lines averaged (default: 3, as shipped)")
 @click.option("--symmetric", is_flag=True, default=None,
               help="direct: a mirror-equivariant network, d = (f(x) − f(mirror x)) / 2 (twice the work per line)")
 @click.option("--loss", type=click.Choice(LOSSES), default=None,
-              help="direct: mean squared (mse) or absolute (l1) error of d")
+              help="direct: mean squared (mse, the default) or absolute (l1) error of d")
 @click.option("--keep", type=click.Choice(KEEPS), default=None,
               help="direct: the weights of the epoch with the lowest validation loss (best) or of the "
-                   "schedule's end (last)")
+                   "schedule's end (last; the default, as shipped)")
 @click.option("--install", is_flag=True, help="copy the checkpoints into the package (racebench/f1nn/checkpoints)")
 def train(variant, history, future, target, epochs, stride, augment, history_noise_m, seed, folds,
           no_all_tracks, dataset_dir, out_dir, corridor_output, symmetric, members, loss, keep, install):
